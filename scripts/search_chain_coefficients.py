@@ -1,0 +1,44 @@
+"""Regenerate src/transverse/data/chain_mu.json: searched Prop. 2 coefficients for n = 3..8.
+
+Usage: python scripts/search_chain_coefficients.py [N ...]   (default: 3 4 5 6 7 8)
+
+Entries for dimensions not searched in this run are kept. Each result is certified before it
+is written; a search whose best candidate is not certified is reported and not written.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import transverse as tv
+
+DATA = Path(__file__).resolve().parents[1] / "src" / "transverse" / "data" / "chain_mu.json"
+CRITERION = ("maximise min over the torus of sigma_min(H), for f scaled to max |f| = 1 "
+             "(grid + compass refinement); see transverse.functions.chain.search_coefficients")
+
+
+def main(argv: list[str]) -> int:
+    dims = [int(a) for a in argv] or list(range(3, 9))
+    table = json.loads(DATA.read_text()) if DATA.exists() else {"coefficients": {}}
+    table["criterion"] = CRITERION
+    for n in dims:
+        result = tv.search_coefficients(n)
+        cert = tv.certify(tv.ChainSystem(n), tv.chain_transverse_function(n, mu=result.mu))
+        status = "certified" if cert.holds else "NOT certified, not written"
+        print(f"n={n}: mu={result.mu} sigma_min={result.min_singular_value:.3e} "
+              f"size={result.size:.9f} ({result.seconds:.1f} s, {status})", flush=True)
+        if cert.holds:
+            table["coefficients"][str(n)] = {
+                "mu": list(result.mu),
+                "min_singular_value": result.min_singular_value,
+                "size": result.size,
+            }
+    table["coefficients"] = dict(sorted(table["coefficients"].items(), key=lambda kv: int(kv[0])))
+    DATA.write_text(json.dumps(table, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

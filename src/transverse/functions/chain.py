@@ -1,0 +1,287 @@
+"""Transverse functions for (2, n) chain systems: Proposition 2, its dilation, and its
+coefficients.
+
+The seed only says that suitable coefficients mu_3..mu_n exist. They are searched here:
+maximise the smallest singular value of H(alpha) over the torus, for the function scaled to
+unit size (max over the torus of |f| = 1), so that eps is an error size: for eps <= 1,
+|f_eps(alpha)| <= eps for every alpha. The coefficients found are committed in
+``transverse/data/chain_mu.json``; ``scripts/search_chain_coefficients.py`` regenerates them.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+
+import numpy as np
+from scipy.optimize import brentq, minimize
+
+from .._validate import positive
+from ..systems import ChainSystem
+from ..errors import DimensionError, ParameterError, ShapeError
+from .base import TransverseFunction
+from .certify import _sigma_extremes, certify, transversality_matrix
+from .torus import default_points_per_axis, torus_grid, torus_minimum
+
+__all__ = [
+    "ChainTransverseFunction",
+    "CoefficientSearch",
+    "chain_transverse_function",
+    "search_coefficients",
+    "stored_coefficients",
+]
+
+MAX_STORED_N = 8
+
+
+def chain_weights(n: int) -> np.ndarray:
+    """Dilation weights r = (1, 1, 2, ..., n-1) of the (2, n) chain system."""
+    return np.array([1, *range(1, n)], dtype=float)
+
+
+def _check_n(n) -> int:
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 3:
+        raise DimensionError(f"chain dimension must be an integer n >= 3, got n = {n!r}")
+    return int(n)
+
+
+class ChainTransverseFunction(TransverseFunction):
+    """f_eps of Proposition 2: a function T^{n-2} -> R^n transverse to the (2, n) chain.
+
+    Built by the recursion (math.md section 2, the seed's misprint in f^3 corrected)::
+
+        f^3 = (mu3 sin a3, mu3 cos a3, mu3^2 sin(2 a3) / 4)
+        f^l = (f^{l-1} + (mu_l sin a_l, 0, ..., 0, mu_l^{l-2} cos a_l),
+               mu_l^{l-1} sin(2 a_l) / 4 + mu_l^{l-2} cos(a_l) f^{l-1}_1)
+
+    then dilated: f_eps = (eps f_1, eps f_2, eps^2 f_3, ..., eps^{n-1} f_n).
+
+    Parameters
+    ----------
+    mu : sequence of n-2 floats
+        Coefficients mu_3..mu_n, all non-zero for transversality.
+    eps : float
+        Dilation parameter, eps > 0.
+
+    Notes
+    -----
+    Scaling every mu_l by lambda dilates f by lambda (each component has the degree of its
+    weight in mu), so coefficients and eps are redundant up to that scale; the stored
+    coefficients fix it by max |f^n| = 1.
+    """
+
+    def __init__(self, mu, eps: float = 1.0) -> None:
+        mu_arr = np.asarray(mu, dtype=float)
+        if mu_arr.ndim != 1 or mu_arr.size < 1:
+            raise ShapeError(f"mu must be a sequence of n-2 >= 1 coefficients, got {mu!r}")
+        if not np.all(np.isfinite(mu_arr)):
+            raise ParameterError(f"mu must be finite, got {tuple(mu_arr)}")
+        self.mu = tuple(float(m) for m in mu_arr)
+        self.eps = positive(eps, "eps")
+        self.n = mu_arr.size + 2
+        self.n_angles = self.n - 2
+        self.weights = chain_weights(self.n)
+        self._scale = self.eps**self.weights
+
+    def with_eps(self, eps: float) -> ChainTransverseFunction:
+        """The same coefficients with another dilation eps."""
+        return ChainTransverseFunction(self.mu, eps)
+
+    def _evaluate(self, alpha):
+        value, jac = _chain_recursion(alpha, self.mu)
+        return value * self._scale, jac * self._scale[:, None]
+
+    @property
+    def size(self) -> float:
+        """max over the torus of |f_eps(alpha)| (grid, then refinement)."""
+        return _size(self.mu, self.eps)
+
+    def __repr__(self) -> str:
+        mu = ", ".join(f"{m:.6g}" for m in self.mu)
+        return f"ChainTransverseFunction(mu=({mu}), eps={self.eps:g})"
+
+
+def _chain_recursion(alpha: np.ndarray, mu: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Value and exact Jacobian of the undilated f^n; a loop over l = 3..n, not over points."""
+    n = len(mu) + 2
+    batch = alpha.shape[:-1]
+    s, c = np.sin(alpha), np.cos(alpha)
+    s2, c2 = 2.0 * s * c, c * c - s * s
+    f = np.zeros((*batch, n))
+    jac = np.zeros((*batch, n, n - 2))
+    m = mu[0]
+    f[..., 0], f[..., 1], f[..., 2] = m * s[..., 0], m * c[..., 0], m * m * s2[..., 0] / 4
+    jac[..., 0, 0], jac[..., 1, 0] = m * c[..., 0], -m * s[..., 0]
+    jac[..., 2, 0] = m * m * c2[..., 0] / 2
+    for j in range(1, n - 2):  # j indexes alpha_l with l = j + 3
+        l = j + 3
+        m = mu[j]
+        m_pow = m ** (l - 2)
+        f1, jac1 = f[..., 0].copy(), jac[..., 0, :].copy()
+        f[..., 0] += m * s[..., j]
+        jac[..., 0, j] += m * c[..., j]
+        f[..., l - 2] += m_pow * c[..., j]
+        jac[..., l - 2, j] -= m_pow * s[..., j]
+        f[..., l - 1] = m ** (l - 1) * s2[..., j] / 4 + m_pow * c[..., j] * f1
+        jac[..., l - 1, :] = m_pow * c[..., j][..., None] * jac1
+        jac[..., l - 1, j] += m ** (l - 1) * c2[..., j] / 2 - m_pow * s[..., j] * f1
+    return f, jac
+
+
+@cache
+def _size(mu: tuple[float, ...], eps: float) -> float:
+    f = ChainTransverseFunction(mu, eps)
+    res = torus_minimum(lambda a: -np.linalg.norm(f.value(a), axis=-1), f.n_angles,
+                        points_per_axis=default_points_per_axis(f.n_angles, 50_000))
+    return -res.value
+
+
+def _unit_scale(mu: np.ndarray, grid: np.ndarray) -> float:
+    """lambda such that max over ``grid`` of |f(lambda mu)| = 1, from one grid evaluation."""
+    n = mu.size + 2
+    values, _ = _chain_recursion(grid, tuple(mu))
+    r = chain_weights(n)
+    sq = values**2
+
+    def excess(log_lam):
+        return np.log(np.max(sq @ np.exp(2 * r * log_lam))) / 2
+
+    return float(np.exp(brentq(excess, -30.0, 30.0)))
+
+
+@dataclass(frozen=True)
+class CoefficientSearch:
+    """Result of :func:`search_coefficients`.
+
+    Attributes
+    ----------
+    n : int
+        Chain dimension.
+    mu : tuple of float
+        Coefficients mu_3..mu_n, scaled so that max |f| = 1 over the torus.
+    min_singular_value : float
+        Smallest singular value of H over the torus (certified with :func:`certify`).
+    size : float
+        max |f| over the torus after refinement (1 up to the grid's resolution).
+    seconds : float
+        Wall time of the search.
+    evaluations : int
+        Objective evaluations of the optimiser.
+    """
+
+    n: int
+    mu: tuple[float, ...]
+    min_singular_value: float
+    size: float
+    seconds: float
+    evaluations: int
+
+
+def search_coefficients(
+    n: int, *, grid_budget: int = 4_000, refine: int = 8, scan: int = 21
+) -> CoefficientSearch:
+    """Search mu_3..mu_n maximising the worst-case smallest singular value of H.
+
+    The score of a candidate is sigma_min(H) over the torus (coarse grid, then batched local
+    refinement) for the function scaled to unit size; the scale is fixed by that
+    normalisation, so the search runs over the n-3 ratios log(mu_l / mu_{l-1}). Most of that
+    space is not transverse (the score is 0 there), so the search follows the recursion of
+    Prop. 2: for l = 4..n it scans the new ratio with the earlier ones kept, then polishes
+    all ratios with Nelder-Mead on log(score). The result is certified on a fine grid.
+
+    Parameters
+    ----------
+    n : int
+        Chain dimension, 3 <= n.
+    grid_budget : int
+        Grid points of each score evaluation.
+    refine : int
+        Local refinements of each score evaluation (see :func:`torus_minimum`).
+    scan : int
+        Values of each new ratio tried, over log ratios in [0, 5].
+    """
+    n = _check_n(n)
+    t0 = time.perf_counter()
+    evaluations = 0
+    system_by_n = {}
+
+    def normalised(log_ratios: np.ndarray) -> np.ndarray:
+        mu = np.exp(np.concatenate([[0.0], np.cumsum(log_ratios)]))
+        k = mu.size
+        return mu * _unit_scale(mu, torus_grid(k, default_points_per_axis(k, 4 * grid_budget)))
+
+    def log_score(log_ratios: np.ndarray) -> float:
+        nonlocal evaluations
+        evaluations += 1
+        f = ChainTransverseFunction(normalised(log_ratios))
+        system = system_by_n.setdefault(f.n, ChainSystem(f.n))
+
+        def sigma_min(alpha):
+            return _sigma_extremes(transversality_matrix(system, f, alpha))[0]
+
+        # Refinement matters: on a coarse grid alone the optimiser learns to hide the
+        # near-singular points between grid nodes.
+        points = max(4, int(grid_budget ** (1 / f.n_angles)))
+        value = torus_minimum(sigma_min, f.n_angles, points_per_axis=points,
+                              refine=refine).value
+        return float(np.log(max(value, 1e-300)))
+
+    ratios = np.zeros(0)
+    for _ in range(4, n + 1):
+        trials = [np.append(ratios, r) for r in np.linspace(0.0, 5.0, scan)]
+        ratios = max(trials, key=log_score)
+        ratios = minimize(lambda r: -log_score(r), ratios, method="Nelder-Mead",
+                          options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 200 * ratios.size}).x
+    mu = normalised(ratios)
+    # The coarse grid can miss the peak of |f|: fix the scale on the refined size, so that
+    # eps <= 1 really bounds |f_eps| by eps.
+    log_lam = brentq(lambda s: np.log(_size(tuple(mu * np.exp(s)), 1.0)), -0.5, 0.5, xtol=1e-10)
+    mu = mu * np.exp(log_lam)
+    cert = certify(ChainSystem(n), ChainTransverseFunction(mu))
+    return CoefficientSearch(n, tuple(float(m) for m in mu), cert.min_singular_value,
+                             _size(tuple(mu), 1.0), time.perf_counter() - t0, evaluations)
+
+
+@cache
+def stored_coefficients() -> dict[int, dict]:
+    """The searched coefficients shipped with the package, keyed by n (3..8).
+
+    Each entry has ``mu``, ``min_singular_value`` and ``size`` (see :class:`CoefficientSearch`).
+    """
+    text = resources.files("transverse").joinpath("data/chain_mu.json").read_text()
+    return {int(n): entry for n, entry in json.loads(text)["coefficients"].items()}
+
+
+def chain_transverse_function(n: int, eps: float = 1.0, mu=None) -> ChainTransverseFunction:
+    """The Prop. 2 function for the (2, n) chain, with searched or given coefficients.
+
+    Parameters
+    ----------
+    n : int
+        Chain dimension, n >= 3. Searched coefficients are shipped for n <= 8; beyond,
+        pass ``mu`` or run :func:`search_coefficients`.
+    eps : float
+        Dilation, eps > 0. With the shipped coefficients max |f| = 1 at eps = 1, so for
+        eps <= 1, |f_eps(alpha)| <= eps everywhere on the torus.
+    mu : sequence of n-2 floats, optional
+        Coefficients mu_3..mu_n to use instead of the shipped ones.
+
+    Returns
+    -------
+    ChainTransverseFunction
+    """
+    n = _check_n(n)
+    eps = positive(eps, "eps")
+    if mu is None:
+        table = stored_coefficients()
+        if n not in table:
+            raise DimensionError(
+                f"no stored coefficients for n = {n} (stored: {sorted(table)}); pass mu= or "
+                "run transverse.search_coefficients(n)")
+        mu = table[n]["mu"]
+    elif len(mu) != n - 2:
+        raise ShapeError(f"mu must have n-2 = {n - 2} entries for n = {n}, got {len(mu)}")
+    return ChainTransverseFunction(mu, eps)

@@ -1,0 +1,112 @@
+"""Prop. 2 functions, their dilation, the shipped coefficients and the certificate."""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import transverse as tv
+from transverse.functions.chain import ChainTransverseFunction, stored_coefficients
+
+RNG = np.random.default_rng(12345)
+
+
+def prop2_symbolic(mu):
+    """Prop. 2 written out with sympy from math.md section 2, independently of the code."""
+    n = len(mu) + 2
+    a = sp.symbols(f"a3:{n + 1}")
+    f = [mu[0] * sp.sin(a[0]), mu[0] * sp.cos(a[0]), mu[0] ** 2 * sp.sin(2 * a[0]) / 4]
+    for l in range(4, n + 1):
+        m, al = mu[l - 3], a[l - 3]
+        f1 = f[0]
+        f = list(f)
+        f[0] = f[0] + m * sp.sin(al)
+        f[l - 2] = f[l - 2] + m ** (l - 2) * sp.cos(al)
+        f.append(m ** (l - 1) * sp.sin(2 * al) / 4 + m ** (l - 2) * sp.cos(al) * f1)
+    return sp.Matrix(f), a
+
+
+@pytest.mark.parametrize("mu", [(0.7,), (0.3, 1.4), (0.2, 0.5, 5.0), (0.1, 0.4, 1.2, -2.0)])
+def test_value_and_jacobian_match_proposition_2(mu):
+    expr, angles = prop2_symbolic(mu)
+    reference = tv.SymbolicTransverseFunction(expr, angles)
+    f = ChainTransverseFunction(mu)
+    alpha = RNG.uniform(-7, 7, (50, len(mu)))
+    np.testing.assert_allclose(f.value(alpha), reference.value(alpha), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(f.jacobian(alpha), reference.jacobian(alpha), rtol=1e-12,
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("mu", [0.3, 1.0, -2.5])
+@pytest.mark.parametrize("eps", [1.0, 0.2])
+def test_det_H_of_f3_is_eps2_mu2_over_2_everywhere(mu, eps):
+    # det H = mu^2/2 (math.md section 2); the dilation multiplies it by eps^(1+1+2-1-1).
+    f = ChainTransverseFunction([mu], eps)
+    alpha = np.linspace(0, 2 * np.pi, 721)[:, None]
+    H = tv.transversality_matrix(tv.ChainSystem(3), f, alpha)
+    np.testing.assert_allclose(np.linalg.det(H), eps**2 * mu**2 / 2, rtol=1e-12)
+
+
+def test_dilation_scales_component_k_by_eps_to_its_weight():
+    f1 = tv.chain_transverse_function(6)
+    f = tv.chain_transverse_function(6, eps=0.3)
+    alpha = RNG.uniform(0, 2 * np.pi, (20, 4))
+    weights = np.array([1, 1, 2, 3, 4, 5])
+    np.testing.assert_allclose(f.value(alpha), f1.value(alpha) * 0.3**weights, rtol=1e-13)
+
+
+@pytest.mark.parametrize("n", range(3, 9))
+def test_shipped_coefficients_are_certified_and_of_unit_size(n):
+    f = tv.chain_transverse_function(n)
+    cert = tv.certify(tv.ChainSystem(n), f)
+    assert cert.holds, cert.message
+    assert cert.min_singular_value == pytest.approx(stored_coefficients()[n]["min_singular_value"],
+                                                    rel=0.05)
+    # Unit size: random points never exceed 1 and the refined maximum reaches it.
+    alpha = RNG.uniform(0, 2 * np.pi, (20_000, n - 2))
+    assert np.linalg.norm(f.value(alpha), axis=-1).max() <= 1 + 1e-9
+    assert f.size == pytest.approx(1.0, abs=1e-6)
+    # eps <= 1 bounds |f_eps| by eps.
+    small = tv.chain_transverse_function(n, eps=0.25)
+    assert np.linalg.norm(small.value(alpha), axis=-1).max() <= 0.25 + 1e-9
+
+
+@pytest.mark.parametrize(("n", "zero"), [(3, 0), (4, 1), (5, 1), (6, 3)])
+def test_a_function_with_one_zero_mu_is_not_certified(n, zero):
+    mu = list(stored_coefficients()[n]["mu"]) if n in stored_coefficients() else [0.5] * (n - 2)
+    mu[zero] = 0.0
+    cert = tv.certify(tv.ChainSystem(n), ChainTransverseFunction(mu))
+    assert not cert.holds
+    assert cert.min_singular_value < 1e-12
+
+
+def test_certificate_finds_the_minimum_between_grid_points():
+    # n = 4, mu = (2, 5): the grid alone overestimates; refinement must not increase it, and
+    # the refined value must be a true value of sigma_min at the reported angle.
+    f = ChainTransverseFunction([2.0, 5.0])
+    system = tv.ChainSystem(4)
+    cert = tv.certify(system, f, points_per_axis=24)
+    assert cert.min_singular_value <= cert.grid_min
+    H = tv.transversality_matrix(system, f, cert.worst_alpha)
+    assert np.linalg.svd(H, compute_uv=False)[-1] == pytest.approx(cert.min_singular_value)
+    fine = tv.certify(system, f, points_per_axis=400, refine=1)
+    assert cert.min_singular_value == pytest.approx(fine.min_singular_value, rel=1e-3)
+
+
+def test_certify_accepts_a_user_function_with_an_extra_angle():
+    a, b = sp.symbols("a b")
+    mu = 0.8
+    expr = [mu * sp.sin(a) + 0.3 * sp.sin(b), mu * sp.cos(a), mu**2 * sp.sin(2 * a) / 4]
+    f = tv.SymbolicTransverseFunction(expr, [a, b])
+    cert = tv.certify(tv.ChainSystem(3), f)
+    assert cert.holds
+    # H is 3 x 4; its first three columns alone are f^3's H, so sigma_min is at least theirs.
+    f3 = ChainTransverseFunction([mu])
+    assert cert.min_singular_value >= tv.certify(tv.ChainSystem(3), f3).min_singular_value - 1e-9
+
+
+def test_too_few_angles_cannot_be_transverse():
+    a = sp.Symbol("a")
+    f = tv.SymbolicTransverseFunction([sp.sin(a), sp.cos(a), 0, 0], [a])
+    cert = tv.certify(tv.ChainSystem(4), f)
+    assert not cert.holds
+    assert "impossible" in cert.message
