@@ -16,7 +16,8 @@ import transverse as tv
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "transverse" / "data" / "chain_mu.json"
 CRITERION = ("maximise min over the torus of sigma_min(H), for f scaled to max |f| = 1 "
-             "(grid + compass refinement); see transverse.functions.chain.search_coefficients")
+             "(grid + compass refinement), untruncated group product of Prop. 2's factors; "
+             "see transverse.functions.chain.search_coefficients")
 
 
 def main(argv: list[str]) -> int:
@@ -25,13 +26,13 @@ def main(argv: list[str]) -> int:
     table["criterion"] = CRITERION
     for n in dims:
         result = tv.search_coefficients(n)
-        cert = tv.certify(tv.ChainSystem(n), tv.chain_transverse_function(n, mu=result.mu))
-        status = "certified" if cert.holds else "NOT certified, not written"
+        status = "certified" if result.holds else "NOT certified, not written"
         print(f"n={n}: mu={result.mu} sigma_min={result.min_singular_value:.3e} "
               f"size={result.size:.9f} ({result.seconds:.1f} s, {status})", flush=True)
-        if cert.holds:
+        if result.holds:
             table["coefficients"][str(n)] = {
                 "mu": list(result.mu),
+                "construction": result.construction,
                 "min_singular_value": result.min_singular_value,
                 "size": result.size,
             }

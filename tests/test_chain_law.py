@@ -18,6 +18,7 @@ def unbounded_g0(t, x, scale=1.0):
     out[..., 0] = np.sin(t) + 0.2 * x[..., 0] ** 2
     out[..., 1] = t * x[..., 2]
     out[..., 2] = np.cos(2 * t) + x[..., 0] * x[..., 1]
+    t = np.asarray(t, dtype=float)[..., None]
     out[..., 3:] = 0.3 * np.sin((np.arange(3, x.shape[-1]) + 1) * t) * (1 + t)
     return scale * out
 
@@ -51,9 +52,10 @@ def closed_loop_z_error(f, K, x0, alpha0, duration, scale):
     return np.max(np.linalg.norm(z - predicted, axis=1) / np.linalg.norm(predicted, axis=1)), y
 
 
-# n = 7 is missing: no n = 7 coefficients are certified yet (see the issue note). For n = 5
-# the perturbation and the initial error are small because sigma_min(H) ~ 1e-6 makes the
-# angle rates ~ |g0| / sigma_min: an O(1) g0 costs minutes of integration, not accuracy.
+# The angle rates are ~ |x~| / sigma_min(H): sigma_min ~ 1e-5 for n = 5 makes an O(1) g0
+# cost minutes of integration (not accuracy), hence the smaller sizes. n = 7 is out of
+# reach: sigma_min ~ 1e-12 gives rates ~ 1e8 |x~_1| and x - f(alpha) is then rounding
+# noise amplified 1e12 times (measured; see the issue note).
 @pytest.mark.parametrize(("n", "size"), [(3, 1.0), (4, 0.1), (5, 0.01)])
 def test_z_follows_exp_Kt_under_unbounded_time_varying_perturbation(n, size):
     f = tv.chain_transverse_function(n, eps=0.5)
@@ -62,9 +64,12 @@ def test_z_follows_exp_Kt_under_unbounded_time_varying_perturbation(n, size):
     x0 = f.value(alpha0) + size * rng.uniform(-0.5, 0.5, n)
     error, y = closed_loop_z_error(f, gain(n), x0, alpha0, duration=3.0, scale=size)
     assert error < 1e-6
-    # The state really was pushed around by g0 and brought back near f(alpha).
+    # Hence x~ = e^{A x1} z is bounded by |e^{A x1(T)}| |e^{KT}| |e^{-A x1(0)}| |x~(0)|.
     x_tilde = y[:, :n] - f.value(y[:, n:])
-    assert np.linalg.norm(x_tilde[-1]) < 0.05 * np.linalg.norm(x_tilde[0])
+    bound = (np.linalg.norm(exp_shift(n, y[-1, 0]), 2) * np.linalg.norm(expm(3.0 * gain(n)), 2)
+             * np.linalg.norm(exp_shift(n, -y[0, 0]), 2) * np.linalg.norm(x_tilde[0]))
+    assert np.linalg.norm(x_tilde[-1]) <= bound
+    assert bound < 0.5 * np.linalg.norm(x_tilde[0])
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -88,3 +93,20 @@ def test_random_certified_mu_give_a_converging_closed_loop(magnitudes, signs):
     z0 = law.z(x0, np.zeros(n - 2))
     assert np.linalg.norm(z_end) == pytest.approx(np.exp(-9.0) * np.linalg.norm(z0), rel=1e-4)
     assert np.linalg.norm(x - f.value(alpha)) < 1e-2 * np.linalg.norm(x_tilde0)
+
+
+@pytest.mark.parametrize("n", [3, 4, 5, 6])
+def test_structured_solve_and_shift_agree_with_dense_linear_algebra(n):
+    from transverse.feedback.chain import apply_exp_shift, solve_chain_H
+
+    rng = np.random.default_rng(n)
+    f = ChainTransverseFunction(rng.uniform(0.5, 2.0, n - 2))
+    alpha = rng.uniform(0, 2 * np.pi, (30, n - 2))
+    value, jac = f.value_and_jacobian(alpha)
+    H = tv.transversality_matrix(tv.ChainSystem(n), f, alpha)
+    rhs = rng.normal(size=(30, n))
+    U = solve_chain_H(value, jac, rhs)
+    np.testing.assert_allclose(np.einsum("...ij,...j->...i", H, U), rhs, rtol=1e-9, atol=1e-9)
+    s = rng.normal(size=30)
+    np.testing.assert_allclose(apply_exp_shift(s, rhs),
+                               np.einsum("...ij,...j->...i", exp_shift(n, s), rhs), atol=1e-12)

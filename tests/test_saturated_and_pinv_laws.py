@@ -69,8 +69,11 @@ def test_law4_with_a_redundant_extra_angle_converges_from_small_errors():
     expr = [eps * (mu * sp.sin(a) + 0.4 * sp.sin(b)), eps * mu * sp.cos(a),
             eps**2 * mu**2 * sp.sin(2 * a) / 4]
     f = tv.SymbolicTransverseFunction(expr, [a, b])
-    g0 = lambda t, x: np.stack([0.1 * np.sin(t) + 0 * x[..., 0], 0.05 + 0 * x[..., 0],
-                                0.1 * np.cos(t) + 0 * x[..., 0]], axis=-1)  # noqa: E731
+
+    def g0(t, x):
+        zero = np.zeros(x.shape[:-1])
+        return np.stack([0.1 * np.sin(t) + zero, 0.05 + zero, 0.1 * np.cos(t) + zero], axis=-1)
+
     law = tv.TransverseLaw(tv.ChainSystem(3, g0), f, k=3.0)
     rng = np.random.default_rng(4)
     for _ in range(3):

@@ -26,6 +26,7 @@ from .functions import (
     search_coefficients,
     transversality_matrix,
 )
+from .lie import LarcResult, larc, lie_bracket
 from .systems import ChainSystem, ControlAffineSystem
 
 try:
@@ -41,6 +42,7 @@ __all__ = [
     "ControlAffineSystem",
     "DimensionError",
     "FeedbackLaw",
+    "LarcResult",
     "NonFiniteError",
     "NotHurwitzError",
     "NotTransverseError",
@@ -54,6 +56,8 @@ __all__ = [
     "__version__",
     "certify",
     "chain_transverse_function",
+    "larc",
+    "lie_bracket",
     "search_coefficients",
     "transversality_matrix",
 ]

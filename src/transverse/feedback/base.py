@@ -28,13 +28,16 @@ def require_transverse(system: ControlAffineSystem, f: TransverseFunction) -> Ce
     if f.n != system.n:
         raise ShapeError(f"f has values in R^{f.n} but the system's state is in R^{system.n}")
     if isinstance(f, ChainTransverseFunction) and isinstance(system, ChainSystem):
-        key, target = ("chain", f.mu), f.with_eps(1.0)
+        key = ("chain", f.mu, f.construction)
+        cert = _CERTIFICATES.get(key)
+        if cert is None:
+            cert = _CERTIFICATES[key] = certify(system, f.with_eps(1.0), grid_budget=20_000)
     else:
-        key, target = (id(system), id(f)), f
-    cert = _CERTIFICATES.get(key)
-    if cert is None:
-        cert = certify(system, target, grid_budget=20_000, refine=4)
-        _CERTIFICATES[key] = cert
+        # Cached on f, holding the system too so that its id cannot be reused.
+        cache = f.__dict__.setdefault("_certificates", {})
+        if id(system) not in cache:
+            cache[id(system)] = (system, certify(system, f, grid_budget=20_000))
+        cert = cache[id(system)][1]
     if not cert.holds:
         raise NotTransverseError(f"{f!r} is not transverse to the system's fields: {cert.message}")
     return cert

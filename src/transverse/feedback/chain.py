@@ -11,7 +11,7 @@ from ..functions.base import TransverseFunction
 from ..systems import ChainSystem, DriftFn
 from .base import FeedbackLaw, require_transverse
 
-__all__ = ["ChainLaw", "chain_shift", "exp_shift"]
+__all__ = ["ChainLaw", "apply_exp_shift", "chain_shift", "exp_shift", "solve_chain_H"]
 
 
 def chain_shift(n: int) -> np.ndarray:
@@ -40,6 +40,49 @@ def exp_shift(n: int, s) -> np.ndarray:
     inv_fact[0, 0] = 1.0
     powers = s[..., None, None] ** np.where(inside, lag, 0)
     return powers * inv_fact
+
+
+def apply_exp_shift(s, v: np.ndarray) -> np.ndarray:
+    """e^{A s} v for vectors v of shape (..., n), without forming the matrix.
+
+    A v shifts components 2..n-1 down by one (1-based), so the finite series is n-2 shifts.
+    """
+    s = np.asarray(s, dtype=float)[..., None]
+    out = v.copy()
+    term = v
+    for j in range(1, v.shape[-1] - 1):
+        shifted = np.zeros_like(term)
+        shifted[..., 2:] = term[..., 1:-1]
+        term = shifted * (s / j)
+        out += term
+    return out
+
+
+def solve_chain_H(value: np.ndarray, jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve H U = rhs for the chain's H = [g1(f) | g2 | -df/dalpha], batched.
+
+    The structure of g1 = (1, 0, f2, ..., f_{n-1}) and g2 = e2 eliminates u1 and u2
+    exactly: rows 3..n give (f_{i-1} J_1 - J_i) alpha_dot = rhs_i - f_{i-1} rhs_1, an
+    (n-2) x (n-2) system (a scalar for n = 3), then u1 = rhs_1 + J_1 alpha_dot and
+    u2 = rhs_2 + J_2 alpha_dot, with J_i the i-th row of df/dalpha. Much faster than a
+    batched LU of H for the small matrices of a control loop.
+    """
+    f_prev = value[..., 1:-1, None]  # f_{i-1} for rows i = 3..n
+    M = f_prev * jac[..., :1, :] - jac[..., 2:, :]
+    b = rhs[..., 2:] - value[..., 1:-1] * rhs[..., :1]
+    k = M.shape[-1]
+    if k == 1:
+        alpha_dot = b / M[..., 0]
+    elif k == 2:
+        det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
+        alpha_dot = np.stack([M[..., 1, 1] * b[..., 0] - M[..., 0, 1] * b[..., 1],
+                              M[..., 0, 0] * b[..., 1] - M[..., 1, 0] * b[..., 0]], -1)
+        alpha_dot /= det[..., None]
+    else:
+        alpha_dot = np.linalg.solve(M, b[..., None])[..., 0]
+    u1 = rhs[..., 0] + np.einsum("...j,...j->...", jac[..., 0, :], alpha_dot)
+    u2 = rhs[..., 1] + np.einsum("...j,...j->...", jac[..., 1, :], alpha_dot)
+    return np.concatenate([u1[..., None], u2[..., None], alpha_dot], axis=-1)
 
 
 def as_hurwitz(K, n: int) -> np.ndarray:
@@ -99,17 +142,13 @@ class ChainLaw(FeedbackLaw):
         value, jac = self.f.value_and_jacobian(alpha)
         x_tilde = x - value
         g0 = self.system.g0(t, x)
-        E = exp_shift(self.n, x[..., 0])
-        E_inv = exp_shift(self.n, -x[..., 0])
-        w = np.einsum("...ij,...j->...i", E_inv, x_tilde)
-        rhs = np.einsum("...ij,...j->...i", E, w @ self.K.T)
+        x1 = x[..., 0]
+        rhs = apply_exp_shift(x1, apply_exp_shift(-x1, x_tilde) @ self.K.T)
         rhs[..., 2:] += g0[..., :1] * x_tilde[..., 1:-1]  # g0_1 A x~
         rhs -= g0
-        H = np.concatenate([self.system.G(value), -jac], axis=-1)
-        return np.linalg.solve(H, rhs[..., None])[..., 0]
+        return solve_chain_H(value, jac, rhs)
 
     def z(self, x, alpha) -> np.ndarray:
         """z = e^{-A x1} (x - f(alpha)), the coordinates in which z' = K z."""
         x = np.asarray(x, dtype=float)
-        return np.einsum("...ij,...j->...i", exp_shift(self.n, -x[..., 0]),
-                         x - self.f.value(alpha))
+        return apply_exp_shift(-x[..., 0], x - self.f.value(alpha))

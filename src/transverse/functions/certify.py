@@ -19,7 +19,14 @@ from ..systems import ControlAffineSystem
 from .base import TransverseFunction
 from .torus import default_points_per_axis, torus_grid, torus_minimum
 
-__all__ = ["Certificate", "certify", "transversality_matrix"]
+__all__ = [
+    "Certificate",
+    "certify",
+    "matrix_scales",
+    "scaled_singular_value",
+    "smallest_singular_value",
+    "transversality_matrix",
+]
 
 
 def transversality_matrix(system: ControlAffineSystem, f: TransverseFunction, alpha) -> np.ndarray:
@@ -28,15 +35,46 @@ def transversality_matrix(system: ControlAffineSystem, f: TransverseFunction, al
     return np.concatenate([system.G(value), -jac], axis=-1)
 
 
-def _sigma_extremes(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest and largest singular values of H (n x nbar, nbar >= n), batched.
+def matrix_scales(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed row and column scales equilibrating H over a sample of angles.
 
-    A full SVD, not the eigenvalues of H H^T: those square the condition number, and at unit
-    size sigma_min of a high-order chain function is small enough (1e-6 for n = 5) for that
-    to lose every digit.
+    Row i is scaled by the largest |H_ij| over the sample, then column j of the row-scaled
+    matrix likewise (LAPACK's geequ, but one scaling for the whole torus). Multiplying by
+    fixed invertible diagonal matrices does not change the rank, and for the graded H of a
+    high-order chain function (entries from 1 down to 1e-20) it restores the digits that a
+    singular value decomposition of H itself loses.
     """
-    sv = np.linalg.svd(H, compute_uv=False)
-    return sv[..., -1], sv[..., 0]
+    flat = np.abs(H).reshape(-1, *H.shape[-2:])
+    row = flat.max(axis=(0, 2))
+    row = np.where(row > 0, row, 1.0)
+    col = (flat / row[:, None]).max(axis=(0, 1))
+    col = np.where(col > 0, col, 1.0)
+    return row, col
+
+
+def scaled_singular_value(H: np.ndarray, scales) -> np.ndarray:
+    """sigma_min of the equilibrated matrix diag(1/row) H diag(1/col), batched."""
+    row, col = scales
+    return np.linalg.svd(H / row[:, None] / col, compute_uv=False)[..., -1]
+
+
+def smallest_singular_value(H: np.ndarray, scales=None) -> np.ndarray:
+    """sigma_min of H itself, batched, accurate even when H is badly graded.
+
+    For square H it is 1 / |H^-1|_2 with H^-1 = diag(1/col) Hs^-1 diag(1/row) taken from
+    the SVD of the equilibrated Hs: small singular values are then exact to relative
+    precision instead of to 1e-16 |H|. Otherwise (n_bar > n) the plain SVD of H.
+    """
+    if scales is None or H.shape[-1] != H.shape[-2]:
+        return np.linalg.svd(H, compute_uv=False)[..., -1]
+    row, col = scales
+    U, S, Vt = np.linalg.svd(H / row[:, None] / col)
+    singular = S[..., -1] <= 0
+    S = np.where(singular[..., None], 1.0, S)
+    inverse = (np.swapaxes(Vt, -1, -2) / S[..., None, :]) @ np.swapaxes(U, -1, -2)
+    inverse = inverse / col[:, None] / row
+    norm = np.linalg.svd(inverse, compute_uv=False)[..., 0]
+    return np.where(singular, 0.0, 1.0 / norm)
 
 
 @dataclass(frozen=True)
@@ -50,7 +88,13 @@ class Certificate:
     worst_alpha : ndarray
         Where it is attained.
     holds : bool
-        True when ``min_singular_value > rtol * max_singular_value``: rank H = n everywhere.
+        True when the equilibrated H keeps sigma_min > rtol * sigma_max everywhere:
+        rank H = n on the whole torus.
+    scaled_min_singular_value : float
+        Smallest singular value of the equilibrated H (see :func:`matrix_scales`) over the
+        torus: the number ``holds`` is decided on, free of H's grading.
+    scaled_worst_alpha : ndarray
+        Where it is attained.
     max_singular_value : float
         Largest singular value of H over the grid (the scale of H).
     grid_min : float
@@ -68,6 +112,8 @@ class Certificate:
     min_singular_value: float
     worst_alpha: np.ndarray
     holds: bool
+    scaled_min_singular_value: float
+    scaled_worst_alpha: np.ndarray
     max_singular_value: float
     grid_min: float
     points_per_axis: int
@@ -102,7 +148,7 @@ def certify(
     points_per_axis: int | None = None,
     grid_budget: int = 200_000,
     refine: int = 4,
-    rtol: float = 1e-10,
+    rtol: float = 1e-12,
 ) -> Certificate:
     """Certify that f is transverse to the control fields of ``system`` (condition (1)).
 
@@ -119,7 +165,10 @@ def certify(
     refine : int
         Local refinements started from the worst distinct grid points.
     rtol : float
-        ``holds`` requires sigma_min > rtol * sigma_max.
+        ``holds`` requires sigma_min > rtol * sigma_max for the equilibrated H. The default
+        1e-12 is about a thousand times the rounding error of an SVD of an equilibrated
+        matrix of size <= 10 (~ n * 2.2e-16 * sigma_max), so a value above it is not
+        rounding noise.
 
     Returns
     -------
@@ -131,25 +180,36 @@ def certify(
     n_bar = system.m + k
     p = points_per_axis or default_points_per_axis(k, grid_budget)
     if n_bar < system.n:
-        return Certificate(0.0, np.zeros(k), False, 0.0, 0.0, p, 0, rtol,
+        return Certificate(0.0, np.zeros(k), False, 0.0, np.zeros(k), 0.0, 0.0, p, 0, rtol,
                            f"not transverse: H is {system.n} x {n_bar}, rank n = {system.n} "
                            "is impossible")
+    coarse = torus_grid(k, min(p, default_points_per_axis(k, 20_000)))
+    H_coarse = transversality_matrix(system, f, coarse)
+    scales = matrix_scales(H_coarse)
+    sigma_max = float(np.max(np.linalg.svd(H_coarse, compute_uv=False)[..., 0]))
+    scaled_max = float(np.max(np.linalg.svd(H_coarse / scales[0][:, None] / scales[1],
+                                            compute_uv=False)[..., 0]))
 
     def sigma_min(alpha):
-        return _sigma_extremes(transversality_matrix(system, f, alpha))[0]
+        return smallest_singular_value(transversality_matrix(system, f, alpha), scales)
+
+    def scaled_min(alpha):
+        return scaled_singular_value(transversality_matrix(system, f, alpha), scales)
 
     found = torus_minimum(sigma_min, k, points_per_axis=p, refine=refine)
-    coarse = torus_grid(k, min(p, default_points_per_axis(k, 20_000)))
-    sigma_max = float(np.max(_sigma_extremes(transversality_matrix(system, f, coarse))[1]))
-    holds = bool(found.value > rtol * sigma_max)
+    found_scaled = torus_minimum(scaled_min, k, points_per_axis=p, refine=refine)
+    holds = bool(found_scaled.value > rtol * scaled_max)
     verdict = "transverse" if holds else "NOT transverse"
     message = (f"{verdict}: min sigma_min(H) = {found.value:.4g} at alpha = "
-               f"{np.array2string(found.alpha, precision=3)} (sigma_max {sigma_max:.3g})")
+               f"{np.array2string(found.alpha, precision=3)} (sigma_max {sigma_max:.3g}); "
+               f"equilibrated: {found_scaled.value:.4g}")
     line = np.linspace(0.0, 2 * np.pi, 361)
     slices = []
     for i in range(k):
         pts = np.repeat(found.alpha[None, :], line.size, axis=0)
         pts[:, i] = line
         slices.append((line, sigma_min(pts)))
-    return Certificate(found.value, found.alpha, holds, sigma_max, found.grid_value, p,
-                       found.evaluations, rtol, message, tuple(slices))
+    return Certificate(found.value, found.alpha, holds, found_scaled.value, found_scaled.alpha,
+                       sigma_max, found.grid_value, p,
+                       found.evaluations + found_scaled.evaluations, rtol, message,
+                       tuple(slices))

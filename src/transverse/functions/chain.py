@@ -1,6 +1,11 @@
 """Transverse functions for (2, n) chain systems: Proposition 2, its dilation, and its
 coefficients.
 
+Prop. 2's factors are used in two ways: the printed recursion (``construction="paper"``),
+and their untruncated product in the chain's group (``"product"``, the default), which
+agrees with it for n <= 4 and stays usable for n >= 6 where the printed recursion needs
+coefficients separated by factors of 1e3 to 1e13 (see :class:`ChainTransverseFunction`).
+
 The seed only says that suitable coefficients mu_3..mu_n exist. They are searched here:
 maximise the smallest singular value of H(alpha) over the torus, for the function scaled to
 unit size (max over the torus of |f| = 1), so that eps is an error size: for eps <= 1,
@@ -15,15 +20,16 @@ import time
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
+from math import factorial
 
 import numpy as np
 from scipy.optimize import brentq, minimize
 
 from .._validate import positive
-from ..systems import ChainSystem
 from ..errors import DimensionError, ParameterError, ShapeError
+from ..systems import ChainSystem
 from .base import TransverseFunction
-from .certify import _sigma_extremes, certify, transversality_matrix
+from .certify import certify, matrix_scales, smallest_singular_value, transversality_matrix
 from .torus import default_points_per_axis, torus_grid, torus_minimum
 
 __all__ = [
@@ -65,6 +71,13 @@ class ChainTransverseFunction(TransverseFunction):
         Coefficients mu_3..mu_n, all non-zero for transversality.
     eps : float
         Dilation parameter, eps > 0.
+    construction : {"product", "paper"}
+        ``"paper"``: the recursion above, as printed. ``"product"`` (default): the same
+        factors multiplied in the chain's group without truncating at each level (see
+        :func:`_product_form`); identical to ``"paper"`` for n <= 4. For n >= 6 the printed
+        recursion is transverse only for super-exponentially separated mu (mu_6 / mu_5 ~
+        1e3, mu_7 / mu_6 ~ 1e13), unusable in floating point; the product is transverse
+        with mu_l / mu_{l-1} ~ 4-6.
 
     Notes
     -----
@@ -73,7 +86,12 @@ class ChainTransverseFunction(TransverseFunction):
     coefficients fix it by max |f^n| = 1.
     """
 
-    def __init__(self, mu, eps: float = 1.0) -> None:
+    def __init__(self, mu, eps: float = 1.0, construction: str = "product") -> None:
+        if construction not in CONSTRUCTIONS:
+            raise ParameterError(f"construction must be one of {sorted(CONSTRUCTIONS)}, got "
+                                 f"{construction!r}")
+        self.construction = construction
+        self._form = CONSTRUCTIONS[construction]
         mu_arr = np.asarray(mu, dtype=float)
         if mu_arr.ndim != 1 or mu_arr.size < 1:
             raise ShapeError(f"mu must be a sequence of n-2 >= 1 coefficients, got {mu!r}")
@@ -88,20 +106,21 @@ class ChainTransverseFunction(TransverseFunction):
 
     def with_eps(self, eps: float) -> ChainTransverseFunction:
         """The same coefficients with another dilation eps."""
-        return ChainTransverseFunction(self.mu, eps)
+        return ChainTransverseFunction(self.mu, eps, self.construction)
 
     def _evaluate(self, alpha):
-        value, jac = _chain_recursion(alpha, self.mu)
+        value, jac = self._form(alpha, self.mu)
         return value * self._scale, jac * self._scale[:, None]
 
     @property
     def size(self) -> float:
         """max over the torus of |f_eps(alpha)| (grid, then refinement)."""
-        return _size(self.mu, self.eps)
+        return _size(self.mu, self.eps, self.construction)
 
     def __repr__(self) -> str:
         mu = ", ".join(f"{m:.6g}" for m in self.mu)
-        return f"ChainTransverseFunction(mu=({mu}), eps={self.eps:g})"
+        return (f"ChainTransverseFunction(mu=({mu}), eps={self.eps:g}, "
+                f"construction={self.construction!r})")
 
 
 def _chain_recursion(alpha: np.ndarray, mu: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -131,18 +150,70 @@ def _chain_recursion(alpha: np.ndarray, mu: tuple[float, ...]) -> tuple[np.ndarr
     return f, jac
 
 
+def _product_form(alpha: np.ndarray, mu: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Value and exact Jacobian of the untruncated product f = h_n * ... * h_3.
+
+    The product is taken in the chain's group, (x*y)_1 = x1 + y1,
+    (x*y)_k = y_k + sum_{j<=k-2} x_{k-j} y1^j / j!, for which g1 and g2 are left-invariant;
+    h_l is f^3's circle in the coordinates (x1, x_{l-1}, x_l) with weights. Prop. 2's
+    recursion is this product truncated to R^l at every level. In closed form, with
+    s_k = sum_{j=3..k} mu_j sin a_j (s_2 = 0), c_k = mu_k^{k-2} cos a_k and
+    d_k = mu_k^{k-1} sin(2 a_k) / 4:
+
+        f_1 = s_n,
+        f_i = sum_{k=3}^{min(i+1, n)} c_k s_{k-1}^{i+1-k} / (i+1-k)!
+              + sum_{k=3}^{i} d_k s_{k-1}^{i-k} / (i-k)!          (i = 2..n)
+    """
+    n = len(mu) + 2
+    batch = alpha.shape[:-1]
+    sin, cos = np.sin(alpha), np.cos(alpha)
+    sin2, cos2 = 2.0 * sin * cos, cos * cos - sin * sin
+    mu_arr = np.asarray(mu)
+    # s[..., k] = s_k for k = 2..n (index k - 2) and its Jacobian.
+    terms = mu_arr * sin
+    s = np.concatenate([np.zeros((*batch, 1)), np.cumsum(terms, axis=-1)], axis=-1)
+    ds = np.zeros((*batch, n - 1, n - 2))
+    for k in range(3, n + 1):
+        ds[..., k - 2, : k - 2] = mu_arr[: k - 2] * cos[..., : k - 2]
+    f = np.zeros((*batch, n))
+    jac = np.zeros((*batch, n, n - 2))
+    f[..., 0], jac[..., 0, :] = s[..., n - 2], ds[..., n - 2, :]
+
+    def add(i, coef, dcoef, k, p):
+        """Add coef * s_{k-1}^p / p! to component i (1-based); coef depends on a_k only."""
+        sk, dsk = s[..., k - 3], ds[..., k - 3, :]
+        power = sk**p / factorial(p)
+        f[..., i - 1] += coef * power
+        jac[..., i - 1, k - 3] += dcoef * power
+        if p > 0:
+            jac[..., i - 1, :] += (coef * sk ** (p - 1) / factorial(p - 1))[..., None] * dsk
+
+    for k in range(3, n + 1):
+        m, j = mu[k - 3], k - 3
+        c, dc = m ** (k - 2) * cos[..., j], -(m ** (k - 2)) * sin[..., j]
+        d, dd = m ** (k - 1) * sin2[..., j] / 4, m ** (k - 1) * cos2[..., j] / 2
+        for i in range(max(2, k - 1), n + 1):
+            add(i, c, dc, k, i + 1 - k)
+        for i in range(k, n + 1):
+            add(i, d, dd, k, i - k)
+    return f, jac
+
+
+CONSTRUCTIONS = {"product": _product_form, "paper": _chain_recursion}
+
+
 @cache
-def _size(mu: tuple[float, ...], eps: float) -> float:
-    f = ChainTransverseFunction(mu, eps)
+def _size(mu: tuple[float, ...], eps: float, construction: str = "product") -> float:
+    f = ChainTransverseFunction(mu, eps, construction)
     res = torus_minimum(lambda a: -np.linalg.norm(f.value(a), axis=-1), f.n_angles,
                         points_per_axis=default_points_per_axis(f.n_angles, 50_000))
     return -res.value
 
 
-def _unit_scale(mu: np.ndarray, grid: np.ndarray) -> float:
+def _unit_scale(mu: np.ndarray, grid: np.ndarray, construction: str) -> float:
     """lambda such that max over ``grid`` of |f(lambda mu)| = 1, from one grid evaluation."""
     n = mu.size + 2
-    values, _ = _chain_recursion(grid, tuple(mu))
+    values, _ = CONSTRUCTIONS[construction](grid, tuple(mu))
     r = chain_weights(n)
     sq = values**2
 
@@ -162,8 +233,12 @@ class CoefficientSearch:
         Chain dimension.
     mu : tuple of float
         Coefficients mu_3..mu_n, scaled so that max |f| = 1 over the torus.
+    construction : str
+        ``"product"`` or ``"paper"``.
     min_singular_value : float
-        Smallest singular value of H over the torus (certified with :func:`certify`).
+        Smallest singular value of H over the torus (from :func:`certify`).
+    holds : bool
+        Whether :func:`certify` certifies the result.
     size : float
         max |f| over the torus after refinement (1 up to the grid's resolution).
     seconds : float
@@ -174,14 +249,17 @@ class CoefficientSearch:
 
     n: int
     mu: tuple[float, ...]
+    construction: str
     min_singular_value: float
+    holds: bool
     size: float
     seconds: float
     evaluations: int
 
 
 def search_coefficients(
-    n: int, *, grid_budget: int = 4_000, refine: int = 8, scan: int = 21
+    n: int, *, construction: str = "product", grid_budget: int = 4_000, refine: int = 8,
+    scan: int = 21,
 ) -> CoefficientSearch:
     """Search mu_3..mu_n maximising the worst-case smallest singular value of H.
 
@@ -196,6 +274,8 @@ def search_coefficients(
     ----------
     n : int
         Chain dimension, 3 <= n.
+    construction : {"product", "paper"}
+        See :class:`ChainTransverseFunction`.
     grid_budget : int
         Grid points of each score evaluation.
     refine : int
@@ -211,16 +291,18 @@ def search_coefficients(
     def normalised(log_ratios: np.ndarray) -> np.ndarray:
         mu = np.exp(np.concatenate([[0.0], np.cumsum(log_ratios)]))
         k = mu.size
-        return mu * _unit_scale(mu, torus_grid(k, default_points_per_axis(k, 4 * grid_budget)))
+        grid = torus_grid(k, default_points_per_axis(k, 4 * grid_budget))
+        return mu * _unit_scale(mu, grid, construction)
 
     def log_score(log_ratios: np.ndarray) -> float:
         nonlocal evaluations
         evaluations += 1
-        f = ChainTransverseFunction(normalised(log_ratios))
+        f = ChainTransverseFunction(normalised(log_ratios), 1.0, construction)
         system = system_by_n.setdefault(f.n, ChainSystem(f.n))
+        scales = matrix_scales(transversality_matrix(system, f, torus_grid(f.n_angles, 6)))
 
         def sigma_min(alpha):
-            return _sigma_extremes(transversality_matrix(system, f, alpha))[0]
+            return smallest_singular_value(transversality_matrix(system, f, alpha), scales)
 
         # Refinement matters: on a coarse grid alone the optimiser learns to hide the
         # near-singular points between grid nodes.
@@ -238,24 +320,30 @@ def search_coefficients(
     mu = normalised(ratios)
     # The coarse grid can miss the peak of |f|: fix the scale on the refined size, so that
     # eps <= 1 really bounds |f_eps| by eps.
-    log_lam = brentq(lambda s: np.log(_size(tuple(mu * np.exp(s)), 1.0)), -0.5, 0.5, xtol=1e-10)
+    log_lam = brentq(lambda s: np.log(_size(tuple(mu * np.exp(s)), 1.0, construction)),
+                     -0.5, 0.5, xtol=1e-10)
     mu = mu * np.exp(log_lam)
-    cert = certify(ChainSystem(n), ChainTransverseFunction(mu))
-    return CoefficientSearch(n, tuple(float(m) for m in mu), cert.min_singular_value,
-                             _size(tuple(mu), 1.0), time.perf_counter() - t0, evaluations)
+    cert = certify(ChainSystem(n), ChainTransverseFunction(mu, 1.0, construction))
+    return CoefficientSearch(n, tuple(float(m) for m in mu), construction,
+                             cert.min_singular_value, cert.holds,
+                             _size(tuple(mu), 1.0, construction), time.perf_counter() - t0,
+                             evaluations)
 
 
 @cache
 def stored_coefficients() -> dict[int, dict]:
     """The searched coefficients shipped with the package, keyed by n (3..8).
 
-    Each entry has ``mu``, ``min_singular_value`` and ``size`` (see :class:`CoefficientSearch`).
+    Each entry has ``mu``, ``construction``, ``min_singular_value`` and ``size`` (see
+    :class:`CoefficientSearch`).
     """
     text = resources.files("transverse").joinpath("data/chain_mu.json").read_text()
     return {int(n): entry for n, entry in json.loads(text)["coefficients"].items()}
 
 
-def chain_transverse_function(n: int, eps: float = 1.0, mu=None) -> ChainTransverseFunction:
+def chain_transverse_function(
+    n: int, eps: float = 1.0, mu=None, construction: str = "product"
+) -> ChainTransverseFunction:
     """The Prop. 2 function for the (2, n) chain, with searched or given coefficients.
 
     Parameters
@@ -268,6 +356,8 @@ def chain_transverse_function(n: int, eps: float = 1.0, mu=None) -> ChainTransve
         eps <= 1, |f_eps(alpha)| <= eps everywhere on the torus.
     mu : sequence of n-2 floats, optional
         Coefficients mu_3..mu_n to use instead of the shipped ones.
+    construction : {"product", "paper"}
+        Used with ``mu``; the shipped coefficients carry their own.
 
     Returns
     -------
@@ -281,7 +371,7 @@ def chain_transverse_function(n: int, eps: float = 1.0, mu=None) -> ChainTransve
             raise DimensionError(
                 f"no stored coefficients for n = {n} (stored: {sorted(table)}); pass mu= or "
                 "run transverse.search_coefficients(n)")
-        mu = table[n]["mu"]
+        mu, construction = table[n]["mu"], table[n]["construction"]
     elif len(mu) != n - 2:
         raise ShapeError(f"mu must have n-2 = {n - 2} entries for n = {n}, got {len(mu)}")
-    return ChainTransverseFunction(mu, eps)
+    return ChainTransverseFunction(mu, eps, construction)

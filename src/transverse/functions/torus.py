@@ -12,7 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["TorusMinimum", "compass_search", "default_points_per_axis", "torus_grid", "torus_minimum"]
+__all__ = [
+    "TorusMinimum",
+    "compass_search",
+    "default_points_per_axis",
+    "torus_grid",
+    "torus_minimum",
+]
 
 TWO_PI = 2.0 * np.pi
 
