@@ -29,7 +29,13 @@ from .._validate import positive
 from ..errors import DimensionError, ParameterError, ShapeError
 from ..systems import ChainSystem
 from .base import TransverseFunction
-from .certify import certify, matrix_scales, smallest_singular_value, transversality_matrix
+from .certify import (
+    certify,
+    matrix_scales,
+    scaled_singular_value,
+    smallest_singular_value,
+    transversality_matrix,
+)
 from .torus import default_points_per_axis, torus_grid, torus_minimum
 
 __all__ = [
@@ -258,8 +264,8 @@ class CoefficientSearch:
 
 
 def search_coefficients(
-    n: int, *, construction: str = "product", grid_budget: int = 4_000, refine: int = 8,
-    scan: int = 21,
+    n: int, *, construction: str = "product", score: str = "raw", grid_budget: int = 4_000,
+    refine: int = 8, scan: int = 21,
 ) -> CoefficientSearch:
     """Search mu_3..mu_n maximising the worst-case smallest singular value of H.
 
@@ -276,6 +282,10 @@ def search_coefficients(
         Chain dimension, 3 <= n.
     construction : {"product", "paper"}
         See :class:`ChainTransverseFunction`.
+    score : {"raw", "equilibrated"}
+        ``"raw"``: sigma_min of H itself (the criterion above). ``"equilibrated"``: sigma_min
+        of H with fixed row and column scales (what :func:`certify` decides ``holds`` on),
+        for dimensions where the raw value is too small to certify (n = 8).
     grid_budget : int
         Grid points of each score evaluation.
     refine : int
@@ -284,6 +294,8 @@ def search_coefficients(
         Values of each new ratio tried, over log ratios in [0, 5].
     """
     n = _check_n(n)
+    if score not in ("raw", "equilibrated"):
+        raise ParameterError(f"score must be 'raw' or 'equilibrated', got {score!r}")
     t0 = time.perf_counter()
     evaluations = 0
     system_by_n = {}
@@ -302,7 +314,10 @@ def search_coefficients(
         scales = matrix_scales(transversality_matrix(system, f, torus_grid(f.n_angles, 6)))
 
         def sigma_min(alpha):
-            return smallest_singular_value(transversality_matrix(system, f, alpha), scales)
+            H = transversality_matrix(system, f, alpha)
+            if score == "equilibrated":
+                return scaled_singular_value(H, scales)
+            return smallest_singular_value(H, scales)
 
         # Refinement matters: on a coarse grid alone the optimiser learns to hide the
         # near-singular points between grid nodes.
