@@ -185,3 +185,17 @@ def test_raw_sigma_min_of_a_graded_H_is_accurate():
     H = (D @ Q)[None]
     exact = 1e-18  # singular values of D Q are those of D
     assert smallest_singular_value(H, matrix_scales(H))[0] == pytest.approx(exact, rel=1e-6)
+
+
+def test_certificate_plot_draws_one_slice_per_angle(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    cert = tv.certify(tv.ChainSystem(4), tv.chain_transverse_function(4))
+    ax = cert.plot()
+    lines = ax.get_lines()
+    assert len(lines) == 2 + 1  # one slice per angle and the certified minimum
+    # Each slice passes through the worst angle, so its minimum is the certified one.
+    assert min(line.get_ydata().min() for line in lines[:2]) == pytest.approx(
+        cert.min_singular_value, rel=1e-2)
+    ax.figure.savefig(tmp_path / "certificate.png")

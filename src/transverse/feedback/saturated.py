@@ -46,19 +46,15 @@ class SaturatedLaw(FeedbackLaw):
             raise DimensionError("Prop. 1 needs a homogeneous system: give it weights=...")
         self.system, self.f = system, f
         self.k0 = positive(k0, "k0")
-        weights = np.asarray(system.weights)
-        self.blocks = tuple(np.flatnonzero(weights == r) for r in np.unique(weights))
-        k_arr = np.broadcast_to(np.asarray(k, dtype=float), (len(self.blocks),)) \
-            if np.ndim(k) == 0 else np.asarray(k, dtype=float)
-        if k_arr.shape != (len(self.blocks),):
-            raise ShapeError(f"k must give one gain per block ({len(self.blocks)}), got {k!r}")
+        levels, self._block_of = np.unique(np.asarray(system.weights), return_inverse=True)
+        self.blocks = tuple(np.flatnonzero(self._block_of == b) for b in range(levels.size))
+        k_arr = np.asarray(k, dtype=float)
+        if k_arr.ndim == 0:
+            k_arr = np.full(levels.size, float(k_arr))
+        if k_arr.shape != (levels.size,):
+            raise ShapeError(f"k must give one gain per block ({levels.size}), got {k!r}")
         self.k_blocks = tuple(positive(v, f"k_{i + 1}") for i, v in enumerate(k_arr))
-        self._k_per_component = np.empty(system.n)
-        for idx, ki in zip(self.blocks, self.k_blocks, strict=True):
-            self._k_per_component[idx] = ki
-        self._block_of = np.empty(system.n, dtype=int)
-        for b, idx in enumerate(self.blocks):
-            self._block_of[idx] = b
+        self._k_per_component = np.asarray(self.k_blocks)[self._block_of]
         self.certificate = require_transverse(system, f)
 
     def saturate(self, x_tilde: np.ndarray) -> np.ndarray:

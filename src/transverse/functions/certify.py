@@ -132,12 +132,14 @@ class Certificate:
         if ax is None:
             _, ax = plt.subplots(figsize=(6, 3.5))
         for i, (grid, values) in enumerate(self._slices):
-            ax.plot(grid, values, label=f"alpha_{i + 1} (others at worst)")
+            ax.plot(grid, values, label=f"angle {i + 1} varied, others at the worst point")
         ax.axhline(self.min_singular_value, color="k", lw=0.8, ls="--", label="certified minimum")
         ax.set_xlabel("angle (rad)")
         ax.set_ylabel("sigma_min H")
-        ax.set_title(self.message, fontsize=9)
+        verdict, _, detail = self.message.partition(": ")
+        ax.set_title(f"{verdict}\n{detail.split(' at alpha')[0]}", fontsize=9)
         ax.legend(fontsize=7)
+        ax.figure.tight_layout()
         return ax
 
 
