@@ -56,7 +56,7 @@ def test_dilation_scales_component_k_by_eps_to_its_weight():
 
 N8_GAP = pytest.mark.xfail(
     strict=True, raises=tv.DimensionError,
-    reason="no n = 8 coefficients certified: best equilibrated sigma_min 2.7e-13 is below the "
+    reason="no n = 8 coefficients certified: best equilibrated sigma_min 3.2e-13 is below the "
            "1e-12 margin over rounding (see the issue note); strict, so a fix shows up")
 
 
