@@ -6,7 +6,6 @@ import numpy as np
 
 from .._validate import positive
 from ..functions.base import TransverseFunction
-from ..functions.certify import transversality_matrix
 from ..systems import ControlAffineSystem
 from .base import FeedbackLaw, require_transverse
 
@@ -42,6 +41,6 @@ class TransverseLaw(FeedbackLaw):
 
     def extended_control(self, t, x, alpha):
         t, x, alpha = self._inputs(t, x, alpha)
-        value = self.f.value(alpha)
-        H = transversality_matrix(self.system, self.f, alpha)
+        value, jac = self.f.value_and_jacobian(alpha)
+        H = np.concatenate([self.system.G(value), -jac], axis=-1)  # (2), f evaluated once
         return -pinv_solve(H, self.k * (x - value) + self.system.g0(t, x))

@@ -9,7 +9,7 @@ import numpy as np
 from .._validate import positive
 from ..errors import DimensionError, ShapeError
 from ..functions.base import TransverseFunction
-from ..functions.certify import certify, transversality_matrix
+from ..functions.certify import certify
 from ..systems import ControlAffineSystem
 from .base import FeedbackLaw, require_transverse
 from .pinv import pinv_solve
@@ -76,6 +76,6 @@ class SaturatedLaw(FeedbackLaw):
 
     def extended_control(self, t, x, alpha):
         t, x, alpha = self._inputs(t, x, alpha)
-        value = self.f.value(alpha)
-        H = transversality_matrix(self.system, self.f, alpha)
+        value, jac = self.f.value_and_jacobian(alpha)
+        H = np.concatenate([self.system.G(value), -jac], axis=-1)  # (2), f evaluated once
         return -pinv_solve(H, self.k0 * self.saturate(x - value) + self.system.g0(t, x))
