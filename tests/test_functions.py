@@ -199,3 +199,25 @@ def test_certificate_plot_draws_one_slice_per_angle(tmp_path):
     assert min(line.get_ydata().min() for line in lines[:2]) == pytest.approx(
         cert.min_singular_value, rel=1e-2)
     ax.figure.savefig(tmp_path / "certificate.png")
+
+
+@pytest.mark.parametrize("l", [4, 5, 6])
+def test_schur_complement_of_prop2_recursion(l):
+    # det H^l / det H^{l-1} = m^{l-1}/2 + m^{l-2} sin(a_l) A + m cos(a_l) B, with m = mu_l,
+    # f = f^{l-1}, H = H^{l-1}, A = f_1 - f_{l-1} (H^-1)_{1,l-1}, B = f_{l-1} (H^-1)_{11}
+    # (1-based). It is why the printed recursion needs |mu_l| large against A and B.
+    rng = np.random.default_rng(l)
+    mu = rng.uniform(0.3, 1.5, l - 2) * rng.choice([-1, 1], l - 2)
+    alpha = rng.uniform(0, 2 * np.pi, (40, l - 2))
+    prev = ChainTransverseFunction(mu[:-1], construction="paper")
+    full = ChainTransverseFunction(mu, construction="paper")
+    H_prev = tv.transversality_matrix(tv.ChainSystem(l - 1), prev, alpha[:, :-1])
+    H_full = tv.transversality_matrix(tv.ChainSystem(l), full, alpha)
+    f = prev.value(alpha[:, :-1])
+    inv = np.linalg.inv(H_prev)
+    m, a = mu[-1], alpha[:, -1]
+    A = f[:, 0] - f[:, l - 2] * inv[:, 0, l - 2]
+    B = f[:, l - 2] * inv[:, 0, 0]
+    predicted = m ** (l - 1) / 2 + m ** (l - 2) * np.sin(a) * A + m * np.cos(a) * B
+    np.testing.assert_allclose(np.linalg.det(H_full) / np.linalg.det(H_prev), predicted,
+                               rtol=1e-8)
