@@ -134,7 +134,6 @@ class ChainLaw(FeedbackLaw):
         self.f = f
         self.n = f.n
         self.K = as_hurwitz(K, self.n)
-        self.A = chain_shift(self.n)
         self.certificate = require_transverse(self.system, f)
 
     def extended_control(self, t, x, alpha):

@@ -71,8 +71,9 @@ class SaturatedLaw(FeedbackLaw):
         |H^+| = 1 / sigma_min(H) <= 1 / (certified minimum over the torus of f itself).
         """
         sat = self.k0 * np.sqrt(np.sum(1.0 / np.square(self.k_blocks)))
-        own = certify(self.system, self.f)
-        return float((sat + g0_bound) / own.min_singular_value)
+        if not hasattr(self, "_own_certificate"):  # f at its own eps, not the cached eps = 1
+            self._own_certificate = certify(self.system, self.f)
+        return float((sat + g0_bound) / self._own_certificate.min_singular_value)
 
     def extended_control(self, t, x, alpha):
         t, x, alpha = self._inputs(t, x, alpha)
