@@ -8,6 +8,8 @@ from importlib.metadata import PackageNotFoundError, version
 
 from .errors import (
     DimensionError,
+    DomainError,
+    InputFileError,
     NonFiniteError,
     NotHurwitzError,
     NotTransverseError,
@@ -41,6 +43,8 @@ __all__ = [
     "ChainTransverseFunction",
     "ControlAffineSystem",
     "DimensionError",
+    "DomainError",
+    "InputFileError",
     "FeedbackLaw",
     "LarcResult",
     "NonFiniteError",

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 __all__ = [
     "DimensionError",
+    "DomainError",
+    "InputFileError",
     "NonFiniteError",
     "NotHurwitzError",
     "NotTransverseError",
@@ -43,3 +45,15 @@ class NotHurwitzError(TransverseError):
 
 class NotTransverseError(TransverseError):
     """A function fails the transversality condition (1) for the given control fields."""
+
+
+class DomainError(TransverseError):
+    """A configuration is outside the domain of a chart or of a vehicle model.
+
+    For example a car with |steer| >= pi/2, or a heading error |theta - theta_r| >= pi/2 for
+    a chart that needs it below pi/2.
+    """
+
+
+class InputFileError(TransverseError):
+    """A user-supplied file (reference CSV, map) is missing, unreadable or malformed."""
