@@ -138,9 +138,18 @@ class ChainLaw(FeedbackLaw):
 
     def extended_control(self, t, x, alpha):
         t, x, alpha = self._inputs(t, x, alpha)
-        value, jac = self.f.value_and_jacobian(alpha)
+        return self.extended_control_for(x, alpha, self.system.g0(t, x))
+
+    def extended_control_for(self, x: np.ndarray, alpha: np.ndarray,
+                             g0: np.ndarray) -> np.ndarray:
+        """U_bar of (17) for a known value g0 of the perturbation at (t, x).
+
+        For callers that compute g0 themselves, such as a vehicle tracker whose g0 is the
+        chart's Jacobian applied to the reference frame's motion. No input checks: x,
+        alpha and g0 must be float arrays of trailing shapes n, n - 2 and n.
+        """
+        value, jac = self.f._evaluate(alpha)
         x_tilde = x - value
-        g0 = self.system.g0(t, x)
         x1 = x[..., 0]
         rhs = apply_exp_shift(x1, apply_exp_shift(-x1, x_tilde) @ self.K.T)
         rhs[..., 2:] += g0[..., :1] * x_tilde[..., 1:-1]  # g0_1 A x~

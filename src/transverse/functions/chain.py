@@ -69,7 +69,8 @@ class ChainTransverseFunction(TransverseFunction):
         f^l = (f^{l-1} + (mu_l sin a_l, 0, ..., 0, mu_l^{l-2} cos a_l),
                mu_l^{l-1} sin(2 a_l) / 4 + mu_l^{l-2} cos(a_l) f^{l-1}_1)
 
-    then dilated: f_eps = (eps f_1, eps f_2, eps^2 f_3, ..., eps^{n-1} f_n).
+    then dilated: f_eps = (eps f_1, eps f_2, eps^2 f_3, ..., eps^{n-1} f_n), and optionally
+    stretched by the chain's second dilation, component k >= 2 multiplied by eta.
 
     Parameters
     ----------
@@ -77,6 +78,12 @@ class ChainTransverseFunction(TransverseFunction):
         Coefficients mu_3..mu_n, all non-zero for transversality.
     eps : float
         Dilation parameter, eps > 0.
+    eta : float
+        Second dilation, eta > 0 (default 1, Prop. 2's f_eps). The chain (16) is invariant
+        under x -> (a x1, b x2, a b x3, a^2 b x4, ..., a^(n-2) b xn), u -> (a u1, b u2), so
+        (a, b) = (eps, eps eta) keeps transversality just as eps does: H is multiplied by
+        invertible diagonal matrices on both sides. eta trades the components against each
+        other (for a vehicle: heading and steering against lateral reach).
     construction : {"product", "paper"}
         ``"paper"``: the recursion above, as printed. ``"product"`` (default): the same
         factors multiplied in the chain's group without truncating at each level (see
@@ -92,7 +99,8 @@ class ChainTransverseFunction(TransverseFunction):
     coefficients fix it by max |f^n| = 1.
     """
 
-    def __init__(self, mu, eps: float = 1.0, construction: str = "product") -> None:
+    def __init__(self, mu, eps: float = 1.0, construction: str = "product",
+                 eta: float = 1.0) -> None:
         if construction not in CONSTRUCTIONS:
             raise ParameterError(f"construction must be one of {sorted(CONSTRUCTIONS)}, got "
                                  f"{construction!r}")
@@ -105,14 +113,15 @@ class ChainTransverseFunction(TransverseFunction):
             raise ParameterError(f"mu must be finite, got {tuple(mu_arr)}")
         self.mu = tuple(float(m) for m in mu_arr)
         self.eps = positive(eps, "eps")
+        self.eta = positive(eta, "eta")
         self.n = mu_arr.size + 2
         self.n_angles = self.n - 2
         self.weights = chain_weights(self.n)
-        self._scale = self.eps**self.weights
+        self._scale = self.eps**self.weights * np.where(np.arange(self.n) >= 1, self.eta, 1.0)
 
-    def with_eps(self, eps: float) -> ChainTransverseFunction:
-        """The same coefficients with another dilation eps."""
-        return ChainTransverseFunction(self.mu, eps, self.construction)
+    def with_eps(self, eps: float, eta: float = 1.0) -> ChainTransverseFunction:
+        """The same coefficients with other dilations eps and eta."""
+        return ChainTransverseFunction(self.mu, eps, self.construction, eta)
 
     def _evaluate(self, alpha):
         value, jac = self._form(alpha, self.mu)
@@ -121,11 +130,12 @@ class ChainTransverseFunction(TransverseFunction):
     @property
     def size(self) -> float:
         """max over the torus of |f_eps(alpha)| (grid, then refinement)."""
-        return _size(self.mu, self.eps, self.construction)
+        return _size(self.mu, self.eps, self.construction, self.eta)
 
     def __repr__(self) -> str:
         mu = ", ".join(f"{m:.6g}" for m in self.mu)
-        return (f"ChainTransverseFunction(mu=({mu}), eps={self.eps:g}, "
+        eta = f", eta={self.eta:g}" if self.eta != 1 else ""
+        return (f"ChainTransverseFunction(mu=({mu}), eps={self.eps:g}{eta}, "
                 f"construction={self.construction!r})")
 
 
@@ -209,8 +219,9 @@ CONSTRUCTIONS = {"product": _product_form, "paper": _chain_recursion}
 
 
 @cache
-def _size(mu: tuple[float, ...], eps: float, construction: str = "product") -> float:
-    f = ChainTransverseFunction(mu, eps, construction)
+def _size(mu: tuple[float, ...], eps: float, construction: str = "product",
+          eta: float = 1.0) -> float:
+    f = ChainTransverseFunction(mu, eps, construction, eta)
     res = torus_minimum(lambda a: -np.linalg.norm(f.value(a), axis=-1), f.n_angles,
                         points_per_axis=default_points_per_axis(f.n_angles, 50_000))
     return -res.value

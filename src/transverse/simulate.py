@@ -1,0 +1,356 @@
+"""Closed-loop runs of a tracker and its vehicle in the world frame, and their Result.
+
+The vehicle is integrated with its own kinematics q' = B(q) w; the chart or group the
+tracker uses lives inside the controller only. Two loops:
+
+* continuous (``rate=None``): the closed loop (q, alpha)' is integrated by ``solve_ivp``;
+* sampled-data (``rate`` in Hz): at each sample the tracker computes the controls and the
+  angle rate, both held until the next sample (exactly :meth:`Tracker.step`); the plant is
+  integrated between samples by RK4 with held controls.
+
+A batch of initial configurations (N, dim) runs as arrays, all robots together.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import dataclass, field
+from math import ceil
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from tqdm import tqdm
+
+from . import _components as comp
+from ._validate import as_batch, positive
+from .errors import NonFiniteError, ParameterError
+from .tracking import Tracker, reference_arrays
+
+__all__ = ["Result", "TrackingErrors", "simulate"]
+
+OUTPUT_RATE = 100.0  # Hz, rows of a continuous run's output
+
+
+@dataclass(frozen=True)
+class TrackingErrors:
+    """Errors of the tracked body: ``position`` (m) and ``heading`` (rad, wrapped)."""
+
+    position: np.ndarray
+    heading: np.ndarray
+
+
+@dataclass
+class Result:
+    """A closed-loop run, like ``solve_ivp``'s result: named fields and a message.
+
+    Attributes
+    ----------
+    t : (T,) array
+        Times. Sampled-data runs: the sample times; the controls on row k are held on
+        [t_k, t_{k+1}).
+    q : (T, [N,] dim) array
+        The vehicle's configuration in the world frame.
+    controls : (T, [N,] m) array
+        The controls the vehicle received (after its actuator limits).
+    reference : ReferenceState
+        The reference at ``t``.
+    alpha : (T, [N,] n_angles) array
+        The tracker's torus angles.
+    errors : TrackingErrors
+        Position and heading error of the tracked body, (T, [N]).
+    tracked : (T, [N,] 3) array
+        Pose of the tracked body.
+    tracker : Tracker
+    rate : float or None
+        Control rate in Hz, None for the continuous loop.
+    commanded : (T, [N,] m) array
+        The controls the tracker asked for (before actuator limits).
+    wall_time : float
+        Seconds spent integrating.
+    message : str
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    controls: np.ndarray
+    reference: object
+    alpha: np.ndarray
+    errors: TrackingErrors
+    tracked: np.ndarray
+    tracker: Tracker
+    rate: float | None
+    commanded: np.ndarray
+    wall_time: float
+    message: str = ""
+    _metrics: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def vehicle(self):
+        return self.tracker.vehicle
+
+    @property
+    def batch(self) -> bool:
+        """Whether several robots ran together (q has shape (T, N, dim))."""
+        return self.q.ndim == 3
+
+    def metrics(self, transient: float | None = None) -> dict:
+        """Summary figures, JSON-ready (the content of ``metrics.json``).
+
+        Parameters
+        ----------
+        transient : float, optional
+            Seconds after the start from which the after-transient figures are taken.
+            Default: the settling time, the first time after which the position error stays
+            below the precision until the end (per robot; the latest for a batch).
+
+        Notes
+        -----
+        ``holds`` says whether the precision was met from the transient to the end. If the
+        error never settles, ``settling_time`` is None, ``holds`` is False and the
+        after-transient figures are taken over the second half of the run.
+        """
+        key = transient
+        if key in self._metrics:
+            return self._metrics[key]
+        tr = self.tracker
+        t = self.t
+        pos, head = self.errors.position, self.errors.heading
+        pos2 = pos.reshape(len(t), -1)
+        above = pos2 > tr.precision
+        last_above = np.where(above.any(axis=0),
+                              len(t) - 1 - np.argmax(above[::-1], axis=0), -1)
+        settled = last_above < len(t) - 1
+        settle_idx = np.minimum(last_above + 1, len(t) - 1)
+        settling = float(t[settle_idx].max()) - t[0] if settled.all() else None
+        if transient is not None:
+            start = t[0] + float(transient)
+        elif settling is not None:
+            start = t[0] + settling
+        else:
+            start = t[0] + (t[-1] - t[0]) / 2
+        after = t >= start
+        if not after.any():
+            raise ParameterError(f"transient {transient} s is longer than the run "
+                                 f"({t[-1] - t[0]:g} s)")
+        pa, ha = pos[after], head[after]
+        dt = np.diff(t)
+        w = self.controls
+        effort = np.sum(np.sum(w[:-1] ** 2, axis=-1) * dt.reshape(-1, *[1] * (w.ndim - 2)),
+                        axis=0)
+        residual = self.vehicle.constraint_residual(t, self.q)
+        names = self.vehicle.control_names
+        out = {
+            "precision": tr.precision,
+            "eps": tr.eps,
+            "holds": bool(np.all(pa <= tr.precision)),
+            "settling_time": settling,
+            "transient_time": float(start - t[0]),
+            "max_position_error": float(pa.max()),
+            "rms_position_error": float(np.sqrt(np.mean(pa**2))),
+            "max_heading_error": float(np.abs(ha).max()),
+            "rms_heading_error": float(np.sqrt(np.mean(ha**2))),
+            **{f"max_abs_{c}": float(np.abs(w[..., i]).max()) for i, c in enumerate(names)},
+            **{f"max_abs_{c}_after_transient": float(np.abs(w[after][..., i]).max())
+               for i, c in enumerate(names)},
+            "control_effort": float(np.max(effort)),
+            "saturated_fraction": float(np.mean(np.any(self.commanded != w, axis=-1))),
+            "max_constraint_residual": float(np.abs(residual).max()),
+            "duration": float(t[-1] - t[0]),
+            "rate": self.rate,
+            "robots": int(self.q.shape[1]) if self.batch else 1,
+            "wall_time": self.wall_time,
+            "vehicle": self.vehicle.describe(),
+            "controller": tr.describe(),
+        }
+        self._metrics[key] = out
+        return out
+
+    def to_csv(self, path) -> None:
+        """Write ``trajectory.csv`` (design.md): one row per time (and robot)."""
+        veh = self.vehicle
+        k = self.alpha.shape[-1]
+        header = ["t", *veh.config_names, *veh.control_names, "track_x", "track_y",
+                  "track_theta", "ref_x", "ref_y", "ref_theta",
+                  *(f"alpha_{i + 1}" for i in range(k))]
+        T = len(self.t)
+        ref = np.broadcast_to(self.reference.pose.reshape(T, *[1] * (self.q.ndim - 2), 3),
+                              (*self.q.shape[:-1], 3))
+        tt = np.broadcast_to(self.t.reshape(T, *[1] * (self.q.ndim - 2), 1),
+                             (*self.q.shape[:-1], 1))
+        table = np.concatenate([tt, self.q, self.controls, self.tracked, ref, self.alpha],
+                               axis=-1)
+        if self.batch:
+            robot = np.broadcast_to(np.arange(self.q.shape[1])[None, :, None],
+                                    (*self.q.shape[:-1], 1))
+            table = np.concatenate([robot, table], axis=-1).swapaxes(0, 1).reshape(
+                -1, table.shape[-1] + 1)
+            header = ["robot", *header]
+        with open(path, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(header)
+            writer.writerows([f"{v:.17g}" for v in row] for row in table)
+
+    def plot(self, path=None, **kwargs):
+        """Paths with vehicle outlines, errors against time, controls (see plotting)."""
+        from .plotting import plot_result
+
+        return plot_result(self, path, **kwargs)
+
+    def animate(self, path, **kwargs):
+        """Write an animated GIF of the run (see plotting)."""
+        from .plotting import animate_result
+
+        return animate_result(self, path, **kwargs)
+
+
+def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
+             rate: float | None = None, *, t0: float | None = None, alpha0=None,
+             progress: bool = False, rtol: float = 1e-8, atol: float = 1e-10,
+             max_substep: float = 1e-3) -> Result:
+    """Run the closed loop of ``tracker`` and its vehicle following ``reference``.
+
+    Parameters
+    ----------
+    tracker : Tracker
+    reference : Reference or str
+        The reference motion, or a built-in reference's name.
+    q0 : (dim,) or (N, dim) array
+        Initial configuration(s) in the world frame.
+    duration : float, optional
+        Seconds; default the reference's duration if finite, else 20.
+    rate : float, optional
+        Control rate in Hz for the sampled-data loop; None for the continuous loop.
+    t0 : float, optional
+        Start time; default the reference's start.
+    alpha0 : array, optional
+        Initial angles; default :meth:`Tracker.initial_alpha`.
+    progress : bool
+        Show a progress bar (only once the run has taken more than a second).
+    rtol, atol : float
+        Tolerances of the continuous loop's solver.
+    max_substep : float
+        Largest RK4 step between samples of the sampled-data loop, seconds.
+    """
+    from .references import Reference
+
+    if isinstance(reference, str):
+        reference = Reference.builtin(reference)
+    veh = tracker.vehicle
+    q0 = as_batch(q0, veh.dim, "initial configuration q0")
+    if q0.ndim > 2:
+        raise ParameterError(f"q0 must be (dim,) or (N, dim), got shape {q0.shape}")
+    start = float(reference.t0 if t0 is None else t0)
+    if duration is None:
+        duration = reference.duration if reference.duration is not None else 20.0
+    duration = positive(duration, "duration")
+    if reference.duration is not None:
+        end = reference.t0 + reference.duration
+        if start + duration > end + 1e-9:
+            raise ParameterError(f"duration {duration:g} s from t0 = {start:g} runs past the "
+                                 f"reference's end at t = {end:g}")
+    ref0 = reference.at(start)
+    pose0, _ = reference_arrays(ref0)
+    tracker.check_initial(q0, pose0)
+    alpha0 = (tracker.initial_alpha(q0, pose0) if alpha0 is None
+              else np.broadcast_to(as_batch(alpha0, tracker.n_angles, "alpha0"),
+                                   (*q0.shape[:-1], tracker.n_angles)).copy())
+    tic = time.perf_counter()
+    if rate is None:
+        t, q, alpha = _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol,
+                                  progress)
+        ref = reference.at(t)
+        pose, twist = reference_arrays(ref)
+        shape = (len(t), *[1] * (q.ndim - 2))
+        commanded, _ = tracker._controls(q, alpha, pose.reshape(*shape, 3),
+                                         twist.reshape(*shape, 3))
+        controls = veh.saturate(commanded)
+    else:
+        rate = positive(rate, "rate")
+        t, q, alpha, controls, commanded = _sampled(tracker, reference, q0, alpha0, start,
+                                                    duration, rate, max_substep, progress)
+        ref = reference.at(t)
+    wall = time.perf_counter() - tic
+    if not np.all(np.isfinite(q)):
+        bad = int(np.argmax(~np.all(np.isfinite(q.reshape(len(t), -1)), axis=1)))
+        raise NonFiniteError(f"the closed loop blew up at t = {t[bad]:.4g} s; the vehicle "
+                             f"probably left the chart's domain (try the se2 or global chart, "
+                             f"a smaller initial error or a lower gain)")
+    shape = (len(t), *[1] * (q.ndim - 2), 3)
+    pos_err, head_err = tracker.errors(q, ref.pose.reshape(shape))
+    return Result(t=t, q=q, controls=controls, reference=ref, alpha=alpha,
+                  errors=TrackingErrors(pos_err, head_err),
+                  tracked=veh.tracked_pose(q), tracker=tracker, rate=rate,
+                  commanded=commanded, wall_time=wall,
+                  message="continuous closed loop" if rate is None
+                  else f"sampled-data loop at {rate:g} Hz")
+
+
+def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, progress):
+    veh = tracker.vehicle
+    batch = q0.shape[:-1]
+    d, k = veh.dim, tracker.n_angles
+    y0 = np.concatenate([q0, alpha0], axis=-1).ravel()
+    bar = tqdm(total=round(duration, 3), unit="s", delay=1.0, disable=not progress,
+               leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s")
+
+    def rhs(t, y):
+        yb = y.reshape(*batch, d + k)
+        q, alpha = yb[..., :d], yb[..., d:]
+        pose, twist = reference_arrays(reference.at(t))
+        w, alpha_dot = tracker._controls(q, alpha, pose, twist)
+        if progress:
+            bar.update(max(0.0, round(t - start, 3) - bar.n))
+        return np.concatenate([veh.rhs(q, veh.saturate(w)),
+                               np.broadcast_to(alpha_dot, (*batch, k))], axis=-1).ravel()
+
+    t_eval = start + np.arange(0, int(np.floor(duration * OUTPUT_RATE + 1e-9)) + 1) / OUTPUT_RATE
+    sol = solve_ivp(rhs, (start, start + duration), y0, t_eval=t_eval, rtol=rtol, atol=atol)
+    bar.close()
+    if sol.status != 0:
+        raise NonFiniteError(f"the closed loop could not be integrated: {sol.message}")
+    y = np.moveaxis(sol.y, -1, 0).reshape(len(sol.t), *batch, d + k)
+    return sol.t, y[..., :d], y[..., d:]
+
+
+def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep, progress):
+    veh = tracker.vehicle
+    steps = round(duration * rate)
+    dt = 1.0 / rate
+    t = start + np.arange(steps + 1) * dt
+    pose, twist = reference_arrays(reference.at(t))
+    substeps = max(1, ceil(dt / max_substep - 1e-9))
+    h = dt / substeps
+    Q = np.empty((steps + 1, *q0.shape))
+    A = np.empty((steps + 1, *alpha0.shape))
+    W = np.empty((steps + 1, *q0.shape[:-1], veh.n_controls))
+    Wc = np.empty_like(W)
+    q, alpha = q0.copy(), alpha0.copy()
+    chunk = max(1, steps // 100)
+    with tqdm(total=steps, unit="step", delay=1.0, disable=not progress, leave=False) as bar:
+        for i in range(steps + 1):
+            # Tracker.step, inlined: the angles advance with the held rate.
+            commanded, alpha_dot = tracker._controls(q, alpha, pose[i], twist[i])
+            w = veh.saturate(commanded)
+            Q[i], A[i], W[i], Wc[i] = q, alpha, w, commanded
+            if i == steps:
+                break
+            q = _rk4(veh, q, w, h, substeps)
+            alpha = alpha + alpha_dot * dt
+            if progress and i % chunk == 0:
+                bar.update(chunk)
+    return t, Q, A, W, Wc
+
+
+def _rk4(veh, q, w, h, substeps):
+    """RK4 with the controls held, on components (one robot runs on numpy scalars)."""
+    qc, wc = comp.split(q), comp.split(w)
+    f = veh._rhs
+    for _ in range(substeps):
+        k1 = f(qc, wc)
+        k2 = f(tuple(a + h / 2 * b for a, b in zip(qc, k1, strict=True)), wc)
+        k3 = f(tuple(a + h / 2 * b for a, b in zip(qc, k2, strict=True)), wc)
+        k4 = f(tuple(a + h * b for a, b in zip(qc, k3, strict=True)), wc)
+        qc = tuple(a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+                   for a, b1, b2, b3, b4 in zip(qc, k1, k2, k3, k4, strict=True))
+    return comp.join(qc)

@@ -1,0 +1,444 @@
+"""Trackers: a vehicle, a transverse function and a feedback law, for real control loops.
+
+``Tracker.for_vehicle("car", precision=0.2)`` builds everything from the one number a user
+cares about: the bound on the position error after the transient. The tracker picks the
+dilation eps so that the tube of the transverse function has radius
+``tube_fraction * precision`` around the reference point; the remaining fraction absorbs the
+exponentially decaying error, whose end is the transient.
+
+Two kinds:
+
+* :class:`ChartTracker`: a chart puts the tracking error in (2, n) chain form (section 5)
+  and Prop. 3's law (17) drives it, g0 being the chart's image of the reference's motion.
+* :class:`SE2Tracker`: the unicycle on the group SE(2) (math.md section 6), global.
+
+Both give the vehicle's own controls; the chart or group lives inside the controller only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import _components as comp
+from ._validate import as_batch, check_finite, positive
+from .errors import ParameterError, ShapeError
+from .feedback.chain import ChainLaw
+from .functions.chain import chain_transverse_function
+from .functions.se2 import SE2TransverseFunction
+from .functions.torus import default_points_per_axis, torus_grid, torus_minimum
+from .vehicles import Vehicle, make_vehicle
+from .vehicles.chart import Chart
+
+__all__ = ["ChartTracker", "SE2Tracker", "Tracker", "reference_arrays"]
+
+
+def reference_arrays(ref) -> tuple[np.ndarray, np.ndarray]:
+    """Pose (..., 3) and body twist (a_r, b_r, omega_r) (..., 3) of a reference state.
+
+    ``ref`` is a :class:`~transverse.references.ReferenceState` or an array (..., 6) of
+    (x, y, theta, vx, vy, omega) with the velocity of the reference point in the world frame.
+    The body twist is that velocity in the reference's own frame, (19) of the seed.
+    """
+    if hasattr(ref, "pose") and hasattr(ref, "velocity"):
+        pose, vel = np.asarray(ref.pose, dtype=float), np.asarray(ref.velocity, dtype=float)
+    else:
+        arr = as_batch(ref, 6, "reference state (x, y, theta, vx, vy, omega)")
+        pose, vel = arr[..., :3], arr[..., 3:]
+    vx, vy, om = comp.split(vel)
+    th = pose[..., 2] if pose.ndim > 1 else pose[2]
+    c, s = np.cos(th), np.sin(th)
+    return pose, comp.join((c * vx + s * vy, c * vy - s * vx, om))
+
+
+@dataclass(frozen=True)
+class Tube:
+    """The set the tracked body stays in after the transient, relative to the reference.
+
+    Attributes
+    ----------
+    position_radius : float
+        max over the torus of the distance between the tracked point and the reference point
+        when the error x - f(alpha) is zero.
+    heading_bound : float
+        max of the heading error there (radians).
+    """
+
+    position_radius: float
+    heading_bound: float
+
+
+class Tracker:
+    """Base: the stateless :meth:`controls` and the sampled-data :meth:`step`.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    precision : float
+        The guaranteed bound on the position error after the transient, metres.
+    eps : float
+        The dilation used.
+    tube : Tube
+        Its position radius and heading bound.
+    n_angles : int
+        Number of torus angles (the controller's own state).
+    alpha : ndarray or None
+        The angles held by :meth:`step`; None before the first step.
+    """
+
+    vehicle: Vehicle
+    precision: float
+    eps: float
+    tube: Tube
+    n_angles: int
+    name: str
+
+    def __init__(self) -> None:
+        self.reset()
+
+    # --- construction --------------------------------------------------------------------
+    @classmethod
+    def for_vehicle(cls, vehicle: str | Vehicle = "unicycle", precision: float = 0.2, *,
+                    chart: str | None = None, gain: float = 1.0, tube_fraction: float = 0.9,
+                    heading_bound: float = np.pi / 4, **vehicle_params) -> Tracker:
+        """The tracker for a vehicle, given the precision wanted.
+
+        Parameters
+        ----------
+        vehicle : str or Vehicle
+            "unicycle", "car", or a vehicle object. Extra keyword arguments are passed to
+            the vehicle's constructor when a name is given (``wheelbase=0.4``).
+        precision : float
+            Bound on the tracked point's position error after the transient, metres.
+        chart : str, optional
+            Unicycle: "se2" (default, global), "local", "global". Car: "local".
+        gain : float
+            Convergence rate of the error (K = -gain I, or k1 = k2 = gain on SE(2)).
+        tube_fraction : float
+            Fraction of ``precision`` given to the tube's radius, in (0, 1).
+        heading_bound : float
+            The largest heading error in the tube, radians in (0, pi/2) (default pi/4).
+            Smaller means less heading oscillation and more speed; it sets the second
+            dilation eta of the transverse function.
+        """
+        if isinstance(vehicle, str):
+            vehicle = make_vehicle(vehicle, **vehicle_params)
+        elif vehicle_params:
+            raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
+                                 f"vehicle object; set them on the object")
+        if not isinstance(vehicle, Vehicle):
+            raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+        if chart is None:
+            chart = "se2" if vehicle.kind == "unicycle" else "local"
+        if chart == "se2":
+            if vehicle.kind != "unicycle":
+                raise ParameterError(f"the se2 tracker is for the unicycle, not a {vehicle.kind}")
+            return SE2Tracker(vehicle, precision, gain=gain, tube_fraction=tube_fraction,
+                              heading_bound=heading_bound)
+        return ChartTracker(vehicle, vehicle.chart(chart), precision, gain=gain,
+                            tube_fraction=tube_fraction, heading_bound=heading_bound)
+
+    # --- the control law -----------------------------------------------------------------
+    def controls(self, t, q, alpha, ref) -> tuple[np.ndarray, np.ndarray]:
+        """The vehicle's controls w (..., m) and the angle rates alpha_dot (..., n_angles).
+
+        Stateless. ``q`` (..., dim) is the vehicle's configuration in the world frame,
+        ``alpha`` (..., n_angles), ``ref`` the reference state at time t (see
+        :func:`reference_arrays`).
+        """
+        q = as_batch(q, self.vehicle.dim, "configuration q")
+        alpha = as_batch(alpha, self.n_angles, "alpha")
+        check_finite(np.asarray(t, dtype=float), "time t")
+        pose, twist = reference_arrays(ref)
+        return self._controls(q, alpha, pose, twist)
+
+    def _controls(self, q, alpha, pose, twist):
+        raise NotImplementedError
+
+    def step(self, t: float, q, ref) -> np.ndarray:
+        """One sampled-data control step: the controls to hold until the next call.
+
+        The angles alpha are the controller's state: they advance with the rate computed at
+        the previous call, over the time elapsed since it (exact for a held rate). The first
+        call chooses them by :meth:`initial_alpha`.
+        """
+        q = as_batch(q, self.vehicle.dim, "configuration q")
+        pose, twist = reference_arrays(ref)
+        if self.alpha is None:
+            self.alpha = self.initial_alpha(q, pose)
+        elif self._last_t is not None:
+            dt = float(t) - self._last_t
+            if dt < 0:
+                raise ParameterError(f"step time {t} is before the previous step's "
+                                     f"{self._last_t}")
+            self.alpha = self.alpha + self._alpha_dot * dt
+        if self.alpha.shape[:-1] != q.shape[:-1]:
+            raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
+                             f"{self.alpha.shape[:-1]}; call reset() between runs")
+        w, self._alpha_dot = self._controls(q, self.alpha, pose, twist)
+        self._last_t = float(t)
+        return w
+
+    def reset(self, alpha=None) -> None:
+        """Forget the controller's state; the next :meth:`step` starts from ``alpha``."""
+        self.alpha = None if alpha is None else as_batch(alpha, self.n_angles, "alpha").copy()
+        self._last_t = None
+        self._alpha_dot = None
+
+    def initial_alpha(self, q, ref_pose) -> np.ndarray:
+        """Angles that make the initial error small: the best of a grid on the torus."""
+        q = np.asarray(q, dtype=float)
+        grid = torus_grid(self.n_angles, default_points_per_axis(self.n_angles, 1024))
+        batch = q.shape[:-1]
+        qf = q.reshape(-1, q.shape[-1])
+        pose = np.broadcast_to(ref_pose, (*batch, 3)).reshape(-1, 3)
+        best = np.empty((len(qf), self.n_angles))
+        chunk = max(1, 2_000_000 // len(grid))
+        for i in range(0, len(qf), chunk):  # bounds memory; not a loop over robots
+            err = self._alpha_cost(qf[i:i + chunk, None, :], pose[i:i + chunk, None, :],
+                                   grid[None])
+            best[i:i + chunk] = grid[np.argmin(err, axis=1)]
+        return best.reshape(*batch, self.n_angles)
+
+    def _alpha_cost(self, q, pose, alpha):
+        raise NotImplementedError
+
+    # --- errors --------------------------------------------------------------------------
+    def errors(self, q, ref_pose) -> tuple[np.ndarray, np.ndarray]:
+        """Position error (m) and heading error (rad, wrapped) of the tracked body."""
+        tracked = self.vehicle.tracked_pose(np.asarray(q, dtype=float))
+        ref_pose = np.asarray(ref_pose, dtype=float)
+        d = tracked[..., :2] - ref_pose[..., :2]
+        return np.hypot(d[..., 0], d[..., 1]), comp.wrap_angle(tracked[..., 2] - ref_pose[..., 2])
+
+    def check_initial(self, q, ref_pose) -> None:
+        """Raise DomainError if q is outside the vehicle's or the chart's domain."""
+        self.vehicle.check_domain(q)
+
+    def describe(self) -> dict:
+        """Controller parameters, as recorded in ``metrics.json``."""
+        raise NotImplementedError
+
+
+class ChartTracker(Tracker):
+    """Prop. 3's law (17) in a vehicle's chart: the controller of sections 5.1-5.2.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    chart : Chart
+        From the vehicle's configuration relative to the reference to a (2, n) chain.
+    precision, gain, tube_fraction, heading_bound : float
+        See :meth:`Tracker.for_vehicle`. The function is Prop. 2's with both chain
+        dilations (eps, eta) chosen so that the tube's position radius is
+        ``tube_fraction * precision`` and its heading bound ``heading_bound``.
+    """
+
+    def __init__(self, vehicle: Vehicle, chart: Chart, precision: float, *, gain: float = 1.0,
+                 tube_fraction: float = 0.9, heading_bound: float = np.pi / 4) -> None:
+        self.vehicle = vehicle
+        self.chart = chart
+        self.name = f"{vehicle.kind}-{chart.name}"
+        self.precision = positive(precision, "precision")
+        self.gain = positive(gain, "gain")
+        self.tube_fraction = _fraction(tube_fraction)
+        self.heading_bound = _heading_bound(heading_bound)
+        unit = chain_transverse_function(chart.n, 1.0)
+        self.eps, self.eta = _chain_dilation(
+            unit.mu, chart.position, (chart.heading_index, chart.heading_kind),
+            self.tube_fraction * self.precision, self.heading_bound)
+        self.f = unit.with_eps(self.eps, self.eta)
+        self.law = ChainLaw(self.f, K=-self.gain)
+        self.n_angles = self.f.n_angles
+        self.tube = _chain_tube(self.f, chart)
+        super().__init__()
+
+    def _controls(self, q, alpha, pose, twist):
+        x, N, g0 = self.chart.terms(self.vehicle.relative(q, pose), twist)
+        U = self.law.extended_control_for(x, alpha, g0)
+        u1, u2 = (U[0], U[1]) if U.ndim == 1 else (U[..., 0], U[..., 1])
+        n11, n12, n21, n22 = N
+        det = n11 * n22 - n12 * n21
+        return comp.join(((n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det)), U[..., 2:]
+
+    def _alpha_cost(self, q, pose, alpha):
+        x = self.chart.phi(self.vehicle.relative(q, pose))
+        return np.sum((x - self.f.value(alpha)) ** 2, axis=-1)
+
+    def check_initial(self, q, ref_pose):
+        super().check_initial(q, ref_pose)
+        self.chart.check_domain(self.vehicle.relative(np.asarray(q, dtype=float),
+                                                      np.asarray(ref_pose, dtype=float)),
+                                "the initial configuration relative to the reference")
+
+    def describe(self):
+        return {"controller": "transverse", "law": "Prop. 3 (17)", "chart": self.chart.name,
+                "n": self.chart.n, "eps": self.eps, "eta": self.eta, "mu": list(self.f.mu),
+                "K": -self.gain, "tube_radius": self.tube.position_radius,
+                "tube_heading_bound": self.tube.heading_bound,
+                "tube_fraction": self.tube_fraction}
+
+
+class SE2Tracker(Tracker):
+    """The unicycle tracker on SE(2) (math.md section 6): global, no pi/2 limit.
+
+    With g~ = g_r^-1 g the pose of the robot in the reference frame and z = g~ f(alpha)^-1,
+
+        A(alpha) (v, omega, alpha_dot) = Ad_{g~^-1}(xi_r + lambda(z))
+
+    gives z_p' = -k1 z_p and z_theta' = -k2 z_theta exactly, for any reference twist xi_r.
+
+    Parameters
+    ----------
+    vehicle : Unicycle
+    precision, gain, tube_fraction, heading_bound : float
+        See :meth:`Tracker.for_vehicle`; eta = tan(heading_bound) / eps, and eps is set
+        from the position radius of f.
+    """
+
+    def __init__(self, vehicle: Vehicle, precision: float, *, gain: float = 1.0,
+                 tube_fraction: float = 0.9, heading_bound: float = np.pi / 4) -> None:
+        self.vehicle = vehicle
+        self.name = "unicycle-se2"
+        self.precision = positive(precision, "precision")
+        self.gain = positive(gain, "gain")
+        self.tube_fraction = _fraction(tube_fraction)
+        self.heading_bound = _heading_bound(heading_bound)
+        c = float(np.tan(self.heading_bound))
+        self.eps = self.tube_fraction * self.precision / _se2_radius(c)
+        self.eta = c / self.eps
+        self.f = SE2TransverseFunction(self.eps, self.eta)
+        self.n_angles = 1
+        self.tube = Tube(self.tube_fraction * self.precision, self.heading_bound)
+        super().__init__()
+
+    def z(self, q, alpha, ref_pose):
+        """z = g~ f(alpha)^-1 as (z_x, z_y, z_theta) components, z_theta wrapped."""
+        x, y, th = comp.split(q)
+        xr, yr, thr = comp.split(ref_pose)
+        a = alpha[..., 0] if alpha.ndim > 1 else alpha[0]
+        c, s = np.cos(thr), np.sin(thr)
+        dx, dy = x - xr, y - yr
+        px, py, pth = c * dx + s * dy, c * dy - s * dx, th - thr
+        fx, fy, fth, dfx, dfy, dfth = self.f.components(a)
+        rel = pth - fth
+        cr, sr = np.cos(rel), np.sin(rel)
+        zx, zy = px - (cr * fx - sr * fy), py - (sr * fx + cr * fy)
+        return (zx, zy, comp.wrap_angle(rel)), (px, py, pth), (fth, dfx, dfy, dfth)
+
+    def _controls(self, q, alpha, pose, twist):
+        (zx, zy, zth), (px, py, pth), (fth, dfx, dfy, dfth) = self.z(q, alpha, pose)
+        k = self.gain
+        a_r, b_r, om_r = comp.split(twist)
+        # xi_r + lambda(z), lambda = (-k1 z_p + k2 z_theta J z_p, -k2 z_theta)
+        ux = a_r - k * zx - k * zth * zy
+        uy = b_r - k * zy + k * zth * zx
+        om = om_r - k * zth
+        # Ad_{g~^-1}(u, om) = (R(pth)^T (u + om J p), om)
+        ux, uy = ux - om * py, uy + om * px
+        cp, sp_ = np.cos(pth), np.sin(pth)
+        r1, r2 = cp * ux + sp_ * uy, cp * uy - sp_ * ux
+        # A(alpha) = [[1, 0, -w1], [0, 0, -w2], [0, 1, -w3]], w = f^-1 df/dalpha
+        cf, sf = np.cos(fth), np.sin(fth)
+        w1, w2 = cf * dfx + sf * dfy, cf * dfy - sf * dfx
+        alpha_dot = -r2 / w2
+        w = comp.join((r1 + w1 * alpha_dot, om + dfth * alpha_dot))
+        return w, comp.join((alpha_dot,))
+
+    def _alpha_cost(self, q, pose, alpha):
+        (zx, zy, zth), _, _ = self.z(np.broadcast_to(q, (*alpha.shape[:-1], 3)), alpha, pose)
+        return zx**2 + zy**2 + zth**2
+
+    def describe(self):
+        return {"controller": "transverse", "law": "SE(2) (math.md section 6)",
+                "chart": "se2", "eps": self.eps, "eta": self.eta, "k1": self.gain,
+                "k2": self.gain, "tube_radius": self.tube.position_radius,
+                "tube_heading_bound": self.tube.heading_bound,
+                "tube_fraction": self.tube_fraction}
+
+
+def _heading_bound(value) -> float:
+    v = positive(value, "heading_bound")
+    if v >= np.pi / 2:
+        raise ParameterError(f"heading_bound must be in (0, pi/2) rad, got {value!r}")
+    return v
+
+
+def _fraction(value) -> float:
+    v = positive(value, "tube_fraction")
+    if v >= 1:
+        raise ParameterError(f"tube_fraction must be in (0, 1), got {value!r}")
+    return v
+
+
+@cache
+def _se2_radius(c: float) -> float:
+    """max over alpha of |f_p| / eps = sqrt(sin^2 a + (c/4)^2 sin^2 2a)."""
+    res = torus_minimum(lambda a: -np.hypot(np.sin(a[..., 0]), c / 4 * np.sin(2 * a[..., 0])),
+                        1, points_per_axis=4096)
+    return -res.value
+
+
+def _chain_exponents(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Component k of f scales as a^p_k b^q_k under the chain's two dilations (a, b)."""
+    p = np.array([1, 0, *range(1, n - 1)], dtype=float)
+    q = np.array([0, *[1] * (n - 1)], dtype=float)
+    return p, q
+
+
+@cache
+def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int], heading: tuple[int, str],
+                    radius: float, heading_bound: float) -> tuple[float, float]:
+    """(eps, eta) giving the tube a position radius ``radius`` and heading ``heading_bound``.
+
+    The heading component h scales as a^p_h b^q_h: the heading bound fixes one line in
+    (log a, log b), along which the position radius is monotone; it is solved on a grid,
+    then checked by refinement and eps shrunk until the radius is not exceeded.
+    """
+    n = len(mu) + 2
+    unit = chain_transverse_function(n, 1.0, mu=mu)
+    k = unit.n_angles
+    values = unit.value(torus_grid(k, default_points_per_axis(k, 50_000)))
+    p, q = _chain_exponents(n)
+    h, kind = heading
+    target = np.log((np.tan(heading_bound) if kind == "tan" else heading_bound)
+                    / np.max(np.abs(values[..., h])))
+    i, j = position
+
+    def scales(s):
+        # the free log-dilation s; the other follows from the heading condition
+        if q[h]:
+            log_a, log_b = s, (target - p[h] * s) / q[h]
+        else:
+            log_a, log_b = target / p[h], s
+        return log_a, log_b
+
+    def log_radius(s, vals=values):
+        log_a, log_b = scales(s)
+        sc = np.exp(p * log_a + q * log_b)
+        return np.log(np.max(np.hypot(sc[i] * vals[..., i], sc[j] * vals[..., j])))
+
+    s = brentq(lambda s: log_radius(s) - np.log(radius), -40.0, 40.0)
+    for _ in range(5):
+        log_a, log_b = scales(s)
+        eps, eta = float(np.exp(log_a)), float(np.exp(log_b - log_a))
+        true = _position_radius(unit.with_eps(eps, eta), position)
+        if true <= radius * (1 + 1e-9):
+            break
+        s -= 1.5 * (np.log(true) - np.log(radius)) / max(1.0, *np.abs([p[i], p[j]]))
+    return eps, eta
+
+def _position_radius(f, position) -> float:
+    i, j = position
+    res = torus_minimum(lambda a: -np.hypot(*np.moveaxis(f.value(a)[..., [i, j]], -1, 0)),
+                        f.n_angles, points_per_axis=default_points_per_axis(f.n_angles, 50_000))
+    return -res.value
+
+
+def _chain_tube(f, chart: Chart) -> Tube:
+    heading = torus_minimum(lambda a: -np.abs(chart.heading_error(f.value(a))), f.n_angles,
+                            points_per_axis=default_points_per_axis(f.n_angles, 50_000))
+    return Tube(_position_radius(f, chart.position), -heading.value)

@@ -1,0 +1,22 @@
+"""Vehicles in the world frame and their charts to chain form."""
+
+from .base import Vehicle
+from .car import Car
+from .chart import Chart
+from .unicycle import Unicycle
+
+__all__ = ["Car", "Chart", "Unicycle", "Vehicle", "make_vehicle"]
+
+VEHICLES = {"unicycle": Unicycle, "car": Car}
+
+
+def make_vehicle(kind: str, **params) -> Vehicle:
+    """A vehicle by its command-line name ("unicycle", "car"), with its parameters."""
+    from ..errors import ParameterError
+
+    try:
+        cls = VEHICLES[kind]
+    except KeyError:
+        raise ParameterError(f"unknown vehicle {kind!r}; vehicles are "
+                             f"{', '.join(VEHICLES)}") from None
+    return cls(**params)

@@ -1,0 +1,166 @@
+"""What every vehicle shares: world-frame kinematics q' = B(q) w, written symbolically once.
+
+A vehicle's configuration is (x, y, theta, ...) with (x, y, theta) the pose of its reference
+body (the tractor's rear-axle midpoint); headings are absolute angles in the world frame,
+shape variables (a steering angle) are not. The kinematics are invariant under planar
+motions, which is what lets a chart work in the reference's frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import sympy as sp
+
+from .. import _components as comp
+from .._symbolic import lambdify_matrix
+from .._validate import as_batch
+from ..errors import DomainError, ParameterError
+
+__all__ = ["Vehicle"]
+
+
+class Vehicle:
+    """Base class of the world-frame vehicle models.
+
+    Subclasses set the class attributes and implement :meth:`_rhs` (component form) and
+    :meth:`symbolic_B`.
+
+    Attributes
+    ----------
+    kind : str
+        The vehicle's type name as used by the command line ("unicycle", "car", ...).
+    config_names, control_names : tuple of str
+        Names of the configuration coordinates and of the controls, in order; they are the
+        column names of ``trajectory.csv``.
+    heading_indices : tuple of int
+        Configuration components that are absolute headings (rotate with a change of frame).
+    limits : dict
+        Actuator limits by control name (absolute value), e.g. ``{"v": 1.0}``; the plant
+        saturates what it receives to them (:meth:`saturate`).
+    """
+
+    kind: str
+    config_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    heading_indices: tuple[int, ...]
+
+    def __init__(self, limits: dict[str, float] | None = None) -> None:
+        self.limits = {}
+        for name, value in (limits or {}).items():
+            if name not in self.control_names:
+                raise ParameterError(f"unknown actuator limit {name!r} for a {self.kind}; "
+                                     f"controls are {', '.join(self.control_names)}")
+            if value is None:
+                continue
+            if not np.isfinite(value) or value <= 0:
+                raise ParameterError(f"actuator limit {name} must be a positive number, "
+                                     f"got {value!r}")
+            self.limits[name] = float(value)
+        self._bound = np.array([self.limits.get(c, np.inf) for c in self.control_names])
+        self._B_fn = None
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the configuration."""
+        return len(self.config_names)
+
+    @property
+    def n_controls(self) -> int:
+        return len(self.control_names)
+
+    # --- kinematics ------------------------------------------------------------------------
+    def symbols(self) -> tuple[sp.Symbol, ...]:
+        """Sympy symbols of the configuration, named as ``config_names``."""
+        return sp.symbols(self.config_names, real=True)
+
+    def symbolic_B(self) -> sp.Matrix:
+        """B(q) of q' = B(q) w as a (dim x n_controls) sympy matrix in :meth:`symbols`."""
+        raise NotImplementedError
+
+    def B(self, q) -> np.ndarray:
+        """B(q), shape (..., dim, n_controls)."""
+        if self._B_fn is None:
+            self._B_fn = lambdify_matrix(self.symbolic_B(), self.symbols())
+        q = as_batch(q, self.dim, "configuration q")
+        return self._B_fn(*np.moveaxis(q, -1, 0))
+
+    def rhs(self, q: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """q' = B(q) w, shape (..., dim); q (..., dim), w (..., n_controls), not checked."""
+        return comp.join(self._rhs(comp.split(q), comp.split(w)))
+
+    def _rhs(self, q: tuple, w: tuple) -> tuple:
+        raise NotImplementedError
+
+    def saturate(self, w: np.ndarray) -> np.ndarray:
+        """The controls the actuators deliver: ``w`` clipped to :attr:`limits`."""
+        if not self.limits:
+            return w
+        return np.clip(w, -self._bound, self._bound)
+
+    def relative(self, q: np.ndarray, ref_pose: np.ndarray) -> np.ndarray:
+        """q_rel: the configuration seen from the reference frame, shape (..., dim).
+
+        Position R(-theta_r) (p - p_r); every heading minus theta_r, wrapped to [-pi, pi);
+        shape variables unchanged. The kinematics are the same in this frame.
+        """
+        parts = list(comp.split(q))
+        xr, yr, thr = comp.split(ref_pose)
+        c, s = np.cos(thr), np.sin(thr)
+        dx, dy = parts[0] - xr, parts[1] - yr
+        parts[0], parts[1] = c * dx + s * dy, c * dy - s * dx
+        for i in self.heading_indices:
+            parts[i] = comp.wrap_angle(parts[i] - thr)
+        return comp.join(parts)
+
+    # --- geometry --------------------------------------------------------------------------
+    def tracked_pose(self, q: np.ndarray) -> np.ndarray:
+        """Pose (x, y, theta) of the body that tracks the reference, shape (..., 3)."""
+        return q[..., :3]
+
+    def constraint_residual(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The no-slip constraints recomputed from a recorded motion q(t), by differences.
+
+        Returns (T, ..., k) residuals in m/s (or rad/s), zero for an admissible motion up to
+        the differencing error, which is second order in the sample spacing.
+        """
+        raise NotImplementedError
+
+    def check_domain(self, q: np.ndarray, name: str = "initial configuration") -> None:
+        """Raise :class:`DomainError` if ``q`` is outside the model's domain."""
+
+    def outlines(self, q: np.ndarray) -> list[np.ndarray]:
+        """Polygons to draw (bodies and wheels), each (..., k, 2) in world coordinates."""
+        raise NotImplementedError
+
+    def describe(self) -> dict:
+        """The vehicle as recorded in ``metrics.json``."""
+        out = {"type": self.kind}
+        if self.limits:
+            out["limits"] = dict(self.limits)
+        return out
+
+    def __repr__(self) -> str:
+        params = ", ".join(f"{k}={v!r}" for k, v in self.describe().items() if k != "type")
+        return f"{type(self).__name__}({params})"
+
+
+def rectangle(centre_x, centre_y, heading, length: float, width: float) -> np.ndarray:
+    """Corners of a rectangle centred at (x, y) with the given heading, shape (..., 4, 2)."""
+    c, s = np.cos(heading)[..., None], np.sin(heading)[..., None]
+    lx = np.array([1, 1, -1, -1]) * length / 2
+    ly = np.array([1, -1, -1, 1]) * width / 2
+    px = np.asarray(centre_x)[..., None] + c * lx - s * ly
+    py = np.asarray(centre_y)[..., None] + s * lx + c * ly
+    return np.stack([px, py], axis=-1)
+
+
+def check_angles_below(q: np.ndarray, indices: Sequence[int], names: Sequence[str],
+                       what: str) -> None:
+    """Raise DomainError naming the first |q_i| >= pi/2 among ``indices``."""
+    for i, name in zip(indices, names, strict=True):
+        bad = np.abs(q[..., i]) >= np.pi / 2
+        if np.any(bad):
+            value = q[..., i][bad].flat[0]
+            raise DomainError(f"{what}: |{name}| = {abs(value):.4g} rad is not below pi/2")

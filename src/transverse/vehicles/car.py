@@ -1,0 +1,90 @@
+"""The car (kinematic bicycle): q = (x, y, theta, steer), controls (v, steer_rate)."""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from .._validate import positive
+from ..errors import ParameterError
+from .base import Vehicle, check_angles_below, rectangle
+from .chart import Chart
+
+__all__ = ["Car"]
+
+
+class Car(Vehicle):
+    """x' = v cos theta, y' = v sin theta, theta' = v tan(steer) / L, steer' = steer_rate.
+
+    Section 5.2 of the seed; (x, y) is the rear-axle midpoint, L the wheelbase. The model
+    needs |steer| < pi/2.
+
+    Parameters
+    ----------
+    wheelbase : float
+        L, metres.
+    max_speed, max_steer_rate : float, optional
+        Actuator limits on |v| (m/s) and |steer_rate| (rad/s).
+    width : float
+        Track width for drawing and collision checks.
+    """
+
+    kind = "car"
+    config_names = ("x", "y", "theta", "steer")
+    control_names = ("v", "steer_rate")
+    heading_indices = (2,)
+
+    def __init__(self, wheelbase: float = 0.5, max_speed: float | None = None,
+                 max_steer_rate: float | None = None, width: float = 0.35) -> None:
+        super().__init__({"v": max_speed, "steer_rate": max_steer_rate})
+        self.wheelbase = positive(wheelbase, "wheelbase")
+        self.width = positive(width, "width")
+
+    def symbolic_B(self) -> sp.Matrix:
+        _, _, th, phi = self.symbols()
+        return sp.Matrix([[sp.cos(th), 0], [sp.sin(th), 0],
+                          [sp.tan(phi) / self.wheelbase, 0], [0, 1]])
+
+    def _rhs(self, q, w):
+        _, _, th, phi = q
+        v, phi_dot = w
+        return v * np.cos(th), v * np.sin(th), v * np.tan(phi) / self.wheelbase, phi_dot
+
+    def constraint_residual(self, t, q):
+        """Lateral velocity of the rear axle and theta' - v tan(steer) / L, (T, ..., 2)."""
+        dx, dy, dth = (np.gradient(q[..., i], t, axis=0) for i in (0, 1, 2))
+        th, phi = q[..., 2], q[..., 3]
+        v = dx * np.cos(th) + dy * np.sin(th)
+        lateral = -dx * np.sin(th) + dy * np.cos(th)
+        return np.stack([lateral, dth - v * np.tan(phi) / self.wheelbase], axis=-1)
+
+    def check_domain(self, q, name="initial configuration"):
+        check_angles_below(np.asarray(q, dtype=float), [3], ["steer"], name)
+
+    def outlines(self, q):
+        x, y, th, phi = (q[..., i] for i in range(4))
+        L, W = self.wheelbase, self.width
+        c, s = np.cos(th), np.sin(th)
+        body = rectangle(x + c * L / 2, y + s * L / 2, th, L + 0.3 * L, W)
+        wheel_len, wheel_w = 0.3 * L, 0.08 * L
+        wheels = []
+        for along, heading in ((0.0, th), (L, th + phi)):
+            for side in (-1, 1):
+                cx = x + c * along - s * side * W / 2
+                cy = y + s * along + c * side * W / 2
+                wheels.append(rectangle(cx, cy, heading, wheel_len, wheel_w))
+        return [body, *wheels]
+
+    def describe(self) -> dict:
+        return {**super().describe(), "wheelbase": self.wheelbase, "width": self.width}
+
+    def chart(self, name: str = "local") -> Chart:
+        """The chart of section 5.2 (math.md section 5), a (2, 4) chain:
+        x = (x, tan(steer) / (L cos^3 theta), tan theta, y) in the reference frame."""
+        if name != "local":
+            raise ParameterError(f"unknown car chart {name!r}; the car has the local chart")
+        x, y, th, phi = self.symbols()
+        L = self.wheelbase
+        return Chart(self, [x, sp.tan(phi) / (L * sp.cos(th) ** 3), sp.tan(th), y], "local",
+                     position=(0, 3), heading=(2, "tan"),
+                     domain=[(th, "theta - theta_r"), (phi, "steer")])

@@ -1,0 +1,154 @@
+"""Charts: from a vehicle's configuration relative to the reference frame to a (2, n) chain.
+
+One generic mechanism serves every vehicle (design.md). A chart is written once as sympy
+expressions Phi(q_rel) of the relative configuration
+
+    q_rel = (R(-theta_r) (p - p_r), theta_i - theta_r (each heading), shape variables),
+
+and everything a chain law needs is derived from Phi and the vehicle's kinematics B(q):
+
+* q_rel' = B(q_rel) w + E(q_rel) xi_r, where xi_r = (a_r, b_r, omega_r) is the reference's
+  velocity in its own frame (equation (19)) and E is the motion of the frame,
+  E xi_r = (omega_r y - a_r, -omega_r x - b_r, -omega_r, ..., 0);
+* x' = DPhi B w + DPhi E xi_r. For a chain chart DPhi B w = g1(x) u1 + g2 u2, so
+  u = N w with N the first two rows of DPhi B (g1 starts (1, 0), g2 = e2), and the
+  perturbation is g0 = DPhi E xi_r.
+
+A new vehicle (more trailers) needs only new expressions Phi.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import sympy as sp
+
+from .. import _components as comp
+from .._symbolic import lambdify_matrix, lambdify_vector
+from .._validate import as_batch
+from ..errors import DomainError
+from .base import Vehicle
+
+__all__ = ["Chart", "frame_motion"]
+
+
+def frame_motion(vehicle: Vehicle, q: Sequence[sp.Symbol]) -> sp.Matrix:
+    """E(q_rel): q_rel' gains E xi_r when the reference frame moves with body twist xi_r."""
+    E = sp.zeros(vehicle.dim, 3)
+    E[0, :] = sp.Matrix([[-1, 0, q[1]]])
+    E[1, :] = sp.Matrix([[0, -1, -q[0]]])
+    for i in vehicle.heading_indices:
+        E[i, 2] = -1
+    return E
+
+
+class Chart:
+    """A chart Phi: q_rel -> x in R^n putting the tracking error dynamics in chain form.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle whose relative configuration Phi is written in (``vehicle.symbols()``).
+    exprs : sequence of n sympy expressions
+        Phi(q_rel), components in chain order: x1' = u1, x2' = u2, x_k' = x_{k-1} u1 (+ g0).
+    name : str
+        Chart name ("local", "global", ...).
+    position : (int, int)
+        Chain components whose Euclidean norm is the distance between the tracked point and
+        the reference point (0-based).
+    heading : (int, str)
+        Which chain component carries the tracked body's heading error e, and how:
+        ``"tan"`` for x_i = tan(e), ``"minus"`` for x_i = -e.
+    domain : sequence of (sympy expression, str)
+        Conditions |expr(q_rel)| < pi/2 defining the chart's domain, with their names.
+
+    Notes
+    -----
+    :meth:`terms` evaluates Phi, N and DPhi E in a single lambdified function with common
+    subexpressions shared, on components, so that one robot costs numpy scalars.
+    """
+
+    def __init__(self, vehicle: Vehicle, exprs: Sequence, name: str,
+                 position: tuple[int, int], heading: tuple[int, str],
+                 domain: Sequence[tuple[sp.Expr, str]] = ()) -> None:
+        self.vehicle = vehicle
+        self.name = name
+        self.symbols = vehicle.symbols()
+        self.phi_expr = sp.Matrix(exprs)
+        self.n = self.phi_expr.shape[0]
+        self.position = position
+        self.heading_index, self.heading_kind = heading
+        if self.heading_kind not in ("tan", "minus"):
+            raise ValueError(f"heading kind must be 'tan' or 'minus', got {self.heading_kind!r}")
+        self.jacobian_expr = self.phi_expr.jacobian(sp.Matrix(self.symbols))
+        DB = self.jacobian_expr * vehicle.symbolic_B()
+        self.input_expr = DB[:2, :]
+        self.drift_expr = self.jacobian_expr * frame_motion(vehicle, self.symbols)
+        flat = [*self.phi_expr, *self.input_expr, *self.drift_expr]
+        self._terms = sp.lambdify(self.symbols, flat, modules="numpy", cse=True)
+        self._phi = lambdify_vector(self.phi_expr, self.symbols)
+        self._jac = lambdify_matrix(self.jacobian_expr, self.symbols)
+        self.domain_exprs = tuple(domain)
+        self._domain = [(sp.lambdify(self.symbols, e, modules="numpy"), label)
+                        for e, label in self.domain_exprs]
+
+    def phi(self, q_rel) -> np.ndarray:
+        """x = Phi(q_rel), shape (..., n)."""
+        q_rel = as_batch(q_rel, self.vehicle.dim, "relative configuration")
+        return self._phi(*np.moveaxis(q_rel, -1, 0))
+
+    def jacobian(self, q_rel) -> np.ndarray:
+        """DPhi(q_rel), shape (..., n, dim)."""
+        q_rel = as_batch(q_rel, self.vehicle.dim, "relative configuration")
+        return self._jac(*np.moveaxis(q_rel, -1, 0))
+
+    def terms(self, q_rel: np.ndarray, xi_r: np.ndarray):
+        """Chain state x, input map N (u = N w) and perturbation g0 = DPhi E xi_r.
+
+        Parameters
+        ----------
+        q_rel : (..., dim) array
+        xi_r : (..., 3) array
+            The reference's body twist (a_r, b_r, omega_r).
+
+        Returns
+        -------
+        x : (..., n) array
+        N : tuple of 4 components (N11, N12, N21, N22), each (...) or a scalar
+        g0 : (..., n) array
+        """
+        n = self.n
+        out = self._terms(*comp.split(q_rel))
+        a, b, om = comp.split(xi_r)
+        x = comp.join(out[:n])
+        N = tuple(out[n:n + 4])
+        D = out[n + 4:]
+        g0 = comp.join([D[3 * i] * a + D[3 * i + 1] * b + D[3 * i + 2] * om for i in range(n)])
+        return x, N, g0
+
+    def heading_error(self, x: np.ndarray) -> np.ndarray:
+        """The tracked body's heading error from chain coordinates x (..., n)."""
+        xh = x[..., self.heading_index]
+        return np.arctan(xh) if self.heading_kind == "tan" else -xh
+
+    def in_domain(self, q_rel: np.ndarray) -> np.ndarray:
+        """Boolean (...): whether q_rel is inside the chart's domain."""
+        ok = np.ones(q_rel.shape[:-1], dtype=bool)
+        cols = np.moveaxis(q_rel, -1, 0)
+        for fn, _ in self._domain:
+            ok &= np.abs(fn(*cols)) < np.pi / 2
+        return ok
+
+    def check_domain(self, q_rel: np.ndarray, what: str) -> None:
+        """Raise :class:`DomainError` naming the first condition ``q_rel`` violates."""
+        cols = np.moveaxis(np.asarray(q_rel, dtype=float), -1, 0)
+        for fn, label in self._domain:
+            value = np.broadcast_to(np.abs(fn(*cols)), q_rel.shape[:-1])
+            if np.any(value >= np.pi / 2):
+                worst = float(value[value >= np.pi / 2].flat[0])
+                raise DomainError(f"{what} is outside the {self.name} chart's domain: "
+                                  f"|{label}| = {worst:.4g} rad is not below pi/2")
+
+    def __repr__(self) -> str:
+        return f"Chart({self.name!r}, vehicle={self.vehicle.kind}, n={self.n})"

@@ -1,0 +1,84 @@
+"""The unicycle (differential-drive robot): q = (x, y, theta), controls (v, omega)."""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from .._validate import positive
+from ..errors import ParameterError
+from .base import Vehicle, rectangle
+from .chart import Chart
+
+__all__ = ["Unicycle"]
+
+
+class Unicycle(Vehicle):
+    """x' = v cos theta, y' = v sin theta, theta' = omega (section 5.1).
+
+    (x, y) is the midpoint of the wheel axle, the point whose velocity is along the heading.
+
+    Parameters
+    ----------
+    max_speed, max_turn_rate : float, optional
+        Actuator limits on |v| (m/s) and |omega| (rad/s).
+    width, length : float
+        Body dimensions in metres, for drawing and collision checks.
+    """
+
+    kind = "unicycle"
+    config_names = ("x", "y", "theta")
+    control_names = ("v", "omega")
+    heading_indices = (2,)
+
+    def __init__(self, max_speed: float | None = None, max_turn_rate: float | None = None,
+                 width: float = 0.4, length: float = 0.5) -> None:
+        super().__init__({"v": max_speed, "omega": max_turn_rate})
+        self.width = positive(width, "width")
+        self.length = positive(length, "length")
+
+    def symbolic_B(self) -> sp.Matrix:
+        _, _, th = self.symbols()
+        return sp.Matrix([[sp.cos(th), 0], [sp.sin(th), 0], [0, 1]])
+
+    def _rhs(self, q, w):
+        _, _, th = q
+        v, om = w
+        return v * np.cos(th), v * np.sin(th), om
+
+    def constraint_residual(self, t, q):
+        """Lateral velocity -x' sin theta + y' cos theta of the axle midpoint, (T, ..., 1)."""
+        dx, dy = (np.gradient(q[..., i], t, axis=0) for i in (0, 1))
+        th = q[..., 2]
+        return (-dx * np.sin(th) + dy * np.cos(th))[..., None]
+
+    def outlines(self, q):
+        x, y, th = q[..., 0], q[..., 1], q[..., 2]
+        c, s = np.cos(th), np.sin(th)
+        body = rectangle(x + c * self.length * 0.2, y + s * self.length * 0.2, th,
+                         self.length, self.width)
+        wheels = [rectangle(x - s * side * self.width / 2, y + c * side * self.width / 2, th,
+                            self.length * 0.4, self.width * 0.15) for side in (-1, 1)]
+        return [body, *wheels]
+
+    def describe(self) -> dict:
+        return {**super().describe(), "width": self.width, "length": self.length}
+
+    def chart(self, name: str = "local") -> Chart:
+        """The local or global chart of section 5.1 (math.md section 4).
+
+        ``"local"``: x = (x, tan theta, y) in the reference frame, valid while the heading
+        error is below pi/2. ``"global"``: x = (-theta, xb, yb) with (xb, yb) the reference
+        point's offset seen from the robot's own frame, no restriction on the heading.
+        """
+        x, y, th = self.symbols()
+        if name == "local":
+            return Chart(self, [x, sp.tan(th), y], "local", position=(0, 2),
+                         heading=(1, "tan"),
+                         domain=[(th, "theta - theta_r")])
+        if name == "global":
+            xb = x * sp.cos(th) + y * sp.sin(th)
+            yb = -x * sp.sin(th) + y * sp.cos(th)
+            return Chart(self, [-th, xb, yb], "global", position=(1, 2),
+                         heading=(0, "minus"))
+        raise ParameterError(f"unknown unicycle chart {name!r}; charts are local, global")
