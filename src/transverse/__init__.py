@@ -28,8 +28,13 @@ from .functions import (
     search_coefficients,
     transversality_matrix,
 )
+from .functions.se2 import SE2TransverseFunction
 from .lie import LarcResult, larc, lie_bracket
+from .references import BUILTIN_REFERENCES, Reference, ReferenceState, reference
+from .simulate import Result, TrackingErrors, simulate
 from .systems import ChainSystem, ControlAffineSystem
+from .tracking import ChartTracker, SE2Tracker, Tracker
+from .vehicles import Car, Chart, Unicycle, Vehicle, make_vehicle
 
 try:
     __version__ = version("transverse")
@@ -37,10 +42,14 @@ except PackageNotFoundError:  # running from a source tree without installation
     __version__ = "0.0.0"
 
 __all__ = [
+    "BUILTIN_REFERENCES",
+    "Car",
     "Certificate",
     "ChainLaw",
     "ChainSystem",
     "ChainTransverseFunction",
+    "Chart",
+    "ChartTracker",
     "ControlAffineSystem",
     "DimensionError",
     "DomainError",
@@ -51,17 +60,29 @@ __all__ = [
     "NotHurwitzError",
     "NotTransverseError",
     "ParameterError",
+    "Reference",
+    "ReferenceState",
+    "Result",
+    "SE2Tracker",
+    "SE2TransverseFunction",
     "SaturatedLaw",
     "ShapeError",
     "SymbolicTransverseFunction",
+    "Tracker",
+    "TrackingErrors",
     "TransverseError",
     "TransverseFunction",
     "TransverseLaw",
+    "Unicycle",
+    "Vehicle",
     "__version__",
     "certify",
     "chain_transverse_function",
     "larc",
     "lie_bracket",
+    "make_vehicle",
+    "reference",
     "search_coefficients",
+    "simulate",
     "transversality_matrix",
 ]

@@ -1,27 +1,76 @@
-"""The ``transverse`` command line."""
+"""The ``transverse`` command line (design.md). Bad input: one line on stderr, exit 2."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from . import __version__
-from .errors import TransverseError
+from .errors import ParameterError, TransverseError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line (no usage dump) and exits 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    from .references import BUILTIN_REFERENCES
+
+    parser = _Parser(
         prog="transverse",
-        description="Transverse-function feedback control of nonholonomic systems "
-                    "(Morin & Samson).")
+        description="Transverse-function feedback control of nonholonomic vehicles "
+                    "(Morin & Samson): track any reference with a chosen precision.")
     parser.add_argument("--version", action="version", version=f"transverse {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    demo = sub.add_parser("demo", help="stabilise a perturbed (2,5) chain with Prop. 3",
-                          description="Prop. 3 keeps a (2,5) chain system, pushed by an "
-                                      "unbounded time-varying perturbation, in the tube around "
-                                      "the origin; prints |x| and |x - f(alpha)| over time.")
-    demo.add_argument("--duration", type=float, default=8.0, help="seconds (default 8)")
-    demo.add_argument("--eps", type=float, default=1.0, help="tube size eps (default 1)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    demo = sub.add_parser(
+        "demo", help="a unicycle and a car follow a reference that stops, slides sideways, "
+                     "spins and loops",
+        description="A unicycle and a car each track the built-in 'tour' reference (still, "
+                    "line, stop, sideways, spin on the spot, loop) with one smooth feedback "
+                    "law; writes trajectory.csv, metrics.json, a PNG and a GIF per vehicle "
+                    "and prints a summary table.")
+    demo.add_argument("--out", default="transverse-demo", metavar="DIR",
+                      help="output folder (default ./transverse-demo)")
+    demo.add_argument("--precision", type=float, default=0.2, metavar="METRES",
+                      help="position error bound after the transient (default 0.2)")
+    demo.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
+                      help="control rate of the sampled-data loop (default 1000)")
+    demo.add_argument("--no-animation", action="store_true", help="skip the GIFs")
+
+    track = sub.add_parser(
+        "track", help="simulate a vehicle tracking a reference",
+        description="Simulate a vehicle in the world frame tracking a reference with a "
+                    "guaranteed position error after the transient; writes trajectory.csv, "
+                    "metrics.json and tracking.png (and tracking.gif with --animate).")
+    track.add_argument("--vehicle", required=True, choices=["unicycle", "car"])
+    track.add_argument("--chart", default=None,
+                       help="unicycle: se2 (default), local, global; car: local")
+    track.add_argument("--wheelbase", type=float, default=None, metavar="L",
+                       help="car wheelbase in metres (default 0.5)")
+    ref = track.add_mutually_exclusive_group(required=True)
+    ref.add_argument("--reference", choices=BUILTIN_REFERENCES, metavar="NAME",
+                     help=f"built-in reference: {', '.join(BUILTIN_REFERENCES)}")
+    ref.add_argument("--reference-file", metavar="REF.csv",
+                     help="reference CSV: t,x,y,theta[,vx,vy,omega]")
+    track.add_argument("--precision", type=float, default=0.2, metavar="METRES",
+                       help="position error bound after the transient (default 0.2)")
+    track.add_argument("--duration", type=float, default=None, metavar="S",
+                       help="seconds (default: the reference's length, or 30)")
+    track.add_argument("--rate", type=float, default=None, metavar="HZ",
+                       help="sampled-data loop at this control rate (default: continuous)")
+    track.add_argument("--initial", default=None, metavar="CONFIG",
+                       help="initial configuration x,y,theta[,steer] (default: off the "
+                            "reference by (-0.4, 0.3) m and 0.4 rad)")
+    track.add_argument("--gain", type=float, default=1.0, help="error decay rate (default 1)")
+    track.add_argument("--heading-bound", type=float, default=None, metavar="RAD",
+                       help="largest heading error in the tube (default pi/4)")
+    track.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
+    track.add_argument("--animate", action="store_true", help="also write tracking.gif")
     return parser
 
 
@@ -35,6 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "demo":
             return _demo(args)
+        if args.command == "track":
+            return _track(args)
     except TransverseError as err:
         print(f"transverse {args.command}: error: {err}", file=sys.stderr)
         return 2
@@ -43,12 +94,63 @@ def main(argv: list[str] | None = None) -> int:
 
 def _demo(args) -> int:
     from ._validate import positive
-    from .demo import chain_demo
+    from .demo import run_demo
 
-    duration = positive(args.duration, "--duration")
-    eps = positive(args.eps, "--eps")
-    print(chain_demo(duration, eps).table())
+    precision = positive(args.precision, "--precision")
+    rate = positive(args.rate, "--rate")
+    _, table = run_demo(args.out, precision=precision, rate=rate,
+                        animate=not args.no_animation, progress=True)
+    print(table)
+    print(f"files in {Path(args.out).resolve()}/{{unicycle,car}}/")
     return 0
+
+
+def _track(args) -> int:
+    from ._validate import positive
+    from .references import Reference
+    from .report import default_initial, summary_table, write_run
+    from .simulate import simulate
+    from .tracking import Tracker
+
+    params = {}
+    if args.wheelbase is not None:
+        if args.vehicle != "car":
+            raise ParameterError("--wheelbase applies to --vehicle car")
+        params["wheelbase"] = positive(args.wheelbase, "--wheelbase")
+    options = {}
+    if args.heading_bound is not None:
+        options["heading_bound"] = args.heading_bound
+    tracker = Tracker.for_vehicle(args.vehicle, positive(args.precision, "--precision"),
+                                  chart=args.chart, gain=positive(args.gain, "--gain"),
+                                  **options, **params)
+    reference = (Reference.builtin(args.reference) if args.reference
+                 else Reference.from_csv(args.reference_file))
+    duration = None if args.duration is None else positive(args.duration, "--duration")
+    if duration is None and reference.duration is None:
+        duration = 30.0
+    rate = None if args.rate is None else positive(args.rate, "--rate")
+    veh = tracker.vehicle
+    if args.initial is None:
+        q0 = default_initial(veh, reference.at(reference.t0).pose)
+    else:
+        q0 = _initial(args.initial, veh)
+    result = simulate(tracker, reference, q0, duration, rate=rate, progress=True)
+    written = write_run(result, args.out, animate=args.animate)
+    print(summary_table([(f"{veh.kind} ({tracker.name})", result)]))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _initial(text: str, vehicle) -> list[float]:
+    names = ",".join(vehicle.config_names)
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ParameterError(f"--initial must be numbers {names}, got {text!r}") from None
+    if len(values) != vehicle.dim:
+        raise ParameterError(f"--initial needs {vehicle.dim} values {names} for a "
+                             f"{vehicle.kind}, got {len(values)}")
+    return values
 
 
 if __name__ == "__main__":

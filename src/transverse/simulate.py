@@ -24,7 +24,7 @@ from tqdm import tqdm
 
 from . import _components as comp
 from ._validate import as_batch, positive
-from .errors import NonFiniteError, ParameterError
+from .errors import DomainError, NonFiniteError, ParameterError
 from .tracking import Tracker, reference_arrays
 
 __all__ = ["Result", "TrackingErrors", "simulate"]
@@ -244,6 +244,8 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
     if duration is None:
         duration = reference.duration if reference.duration is not None else 20.0
     duration = positive(duration, "duration")
+    if rate is not None:
+        rate = positive(rate, "rate")
     if reference.duration is not None:
         end = reference.t0 + reference.duration
         if start + duration > end + 1e-9:
@@ -256,6 +258,39 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
               else np.broadcast_to(as_batch(alpha0, tracker.n_angles, "alpha0"),
                                    (*q0.shape[:-1], tracker.n_angles)).copy())
     tic = time.perf_counter()
+    # A run that blows up is detected and reported below; numpy's warnings would only
+    # duplicate that as noise.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        t, q, alpha, ref, controls, commanded = _run(
+            tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_substep,
+            progress)
+    wall = time.perf_counter() - tic
+    finite = np.all(np.isfinite(q.reshape(len(t), -1)), axis=1)
+    if not finite.all():
+        bad = int(np.argmin(finite))
+        raise NonFiniteError(f"the closed loop blew up at t = {t[bad]:.4g} s; the vehicle "
+                             f"probably left the chart's domain ({_advice(rate)})")
+    outside = veh.domain_violation(q).reshape(len(t), -1).any(axis=1)
+    if outside.any():
+        bad = int(np.argmax(outside))
+        first = q[bad].reshape(-1, veh.dim)[veh.domain_violation(q[bad]).reshape(-1)][0]
+        where = ", ".join(f"{n} = {v:.3g}" for n, v in zip(veh.config_names, first,
+                                                            strict=True))
+        raise DomainError(f"the {veh.kind} left its model's domain at t = {t[bad]:.4g} s "
+                          f"({where}); {_advice(rate)}")
+    shape = (len(t), *[1] * (q.ndim - 2), 3)
+    pos_err, head_err = tracker.errors(q, ref.pose.reshape(shape))
+    return Result(t=t, q=q, controls=controls, reference=ref, alpha=alpha,
+                  errors=TrackingErrors(pos_err, head_err),
+                  tracked=veh.tracked_pose(q), tracker=tracker, rate=rate,
+                  commanded=commanded, wall_time=wall,
+                  message="continuous closed loop" if rate is None
+                  else f"sampled-data loop at {rate:g} Hz")
+
+
+def _run(tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_substep,
+         progress):
+    veh = tracker.vehicle
     if rate is None:
         t, q, alpha = _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol,
                                   progress)
@@ -266,24 +301,17 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
                                          twist.reshape(*shape, 3))
         controls = veh.saturate(commanded)
     else:
-        rate = positive(rate, "rate")
         t, q, alpha, controls, commanded = _sampled(tracker, reference, q0, alpha0, start,
                                                     duration, rate, max_substep, progress)
         ref = reference.at(t)
-    wall = time.perf_counter() - tic
-    if not np.all(np.isfinite(q)):
-        bad = int(np.argmax(~np.all(np.isfinite(q.reshape(len(t), -1)), axis=1)))
-        raise NonFiniteError(f"the closed loop blew up at t = {t[bad]:.4g} s; the vehicle "
-                             f"probably left the chart's domain (try the se2 or global chart, "
-                             f"a smaller initial error or a lower gain)")
-    shape = (len(t), *[1] * (q.ndim - 2), 3)
-    pos_err, head_err = tracker.errors(q, ref.pose.reshape(shape))
-    return Result(t=t, q=q, controls=controls, reference=ref, alpha=alpha,
-                  errors=TrackingErrors(pos_err, head_err),
-                  tracked=veh.tracked_pose(q), tracker=tracker, rate=rate,
-                  commanded=commanded, wall_time=wall,
-                  message="continuous closed loop" if rate is None
-                  else f"sampled-data loop at {rate:g} Hz")
+    return t, q, alpha, ref, controls, commanded
+
+
+def _advice(rate) -> str:
+    if rate is None:
+        return "try a larger precision, a smaller initial error or a lower gain"
+    return (f"the controls are too fast for {rate:g} Hz: try a higher rate, a larger "
+            f"precision or a smaller initial error")
 
 
 def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, progress):

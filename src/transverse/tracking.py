@@ -65,10 +65,13 @@ class Tube:
         when the error x - f(alpha) is zero.
     heading_bound : float
         max of the heading error there (radians).
+    steer_bound : float or None
+        A car's largest steering angle there (radians).
     """
 
     position_radius: float
     heading_bound: float
+    steer_bound: float | None = None
 
 
 class Tracker:
@@ -94,7 +97,7 @@ class Tracker:
     eps: float
     tube: Tube
     n_angles: int
-    name: str
+    name: str  # e.g. "car-local", set by each subclass
 
     def __init__(self) -> None:
         self.reset()
@@ -103,7 +106,8 @@ class Tracker:
     @classmethod
     def for_vehicle(cls, vehicle: str | Vehicle = "unicycle", precision: float = 0.2, *,
                     chart: str | None = None, gain: float = 1.0, tube_fraction: float = 0.9,
-                    heading_bound: float = np.pi / 4, **vehicle_params) -> Tracker:
+                    heading_bound: float = np.pi / 4, steer_bound: float | None = None,
+                    **vehicle_params) -> Tracker:
         """The tracker for a vehicle, given the precision wanted.
 
         Parameters
@@ -123,6 +127,8 @@ class Tracker:
             The largest heading error in the tube, radians in (0, pi/2) (default pi/4).
             Smaller means less heading oscillation and more speed; it sets the second
             dilation eta of the transverse function.
+        steer_bound : float, optional
+            Car only: the largest steering angle in the tube (default pi/4).
         """
         if isinstance(vehicle, str):
             vehicle = make_vehicle(vehicle, **vehicle_params)
@@ -136,10 +142,13 @@ class Tracker:
         if chart == "se2":
             if vehicle.kind != "unicycle":
                 raise ParameterError(f"the se2 tracker is for the unicycle, not a {vehicle.kind}")
+            if steer_bound is not None:
+                raise ParameterError("steer_bound applies to a car")
             return SE2Tracker(vehicle, precision, gain=gain, tube_fraction=tube_fraction,
                               heading_bound=heading_bound)
         return ChartTracker(vehicle, vehicle.chart(chart), precision, gain=gain,
-                            tube_fraction=tube_fraction, heading_bound=heading_bound)
+                            tube_fraction=tube_fraction, heading_bound=heading_bound,
+                            steer_bound=steer_bound)
 
     # --- the control law -----------------------------------------------------------------
     def controls(self, t, q, alpha, ref) -> tuple[np.ndarray, np.ndarray]:
@@ -231,38 +240,44 @@ class ChartTracker(Tracker):
     vehicle : Vehicle
     chart : Chart
         From the vehicle's configuration relative to the reference to a (2, n) chain.
-    precision, gain, tube_fraction, heading_bound : float
+    precision, gain, tube_fraction, heading_bound, steer_bound : float
         See :meth:`Tracker.for_vehicle`. The function is Prop. 2's with both chain
         dilations (eps, eta) chosen so that the tube's position radius is
-        ``tube_fraction * precision`` and its heading bound ``heading_bound``.
+        ``tube_fraction * precision`` and it is as wide as the angle bounds allow.
     """
 
     def __init__(self, vehicle: Vehicle, chart: Chart, precision: float, *, gain: float = 1.0,
-                 tube_fraction: float = 0.9, heading_bound: float = np.pi / 4) -> None:
+                 tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
+                 steer_bound: float | None = None) -> None:
         self.vehicle = vehicle
         self.chart = chart
         self.name = f"{vehicle.kind}-{chart.name}"
         self.precision = positive(precision, "precision")
         self.gain = positive(gain, "gain")
         self.tube_fraction = _fraction(tube_fraction)
-        self.heading_bound = _heading_bound(heading_bound)
+        self.bounds = {"heading": _angle_bound(heading_bound, "heading_bound")}
+        if "steer" in chart.limits:
+            self.bounds["steer"] = _angle_bound(steer_bound, "steer_bound")
+        elif steer_bound is not None:
+            raise ParameterError(f"steer_bound applies to a car, not a {vehicle.kind}")
         unit = chain_transverse_function(chart.n, 1.0)
-        self.eps, self.eta = _chain_dilation(
-            unit.mu, chart.position, (chart.heading_index, chart.heading_kind),
-            self.tube_fraction * self.precision, self.heading_bound)
+        limits = tuple(chart.limit_component(name, b) for name, b in self.bounds.items())
+        self.eps, self.eta = _chain_dilation(unit.mu, chart.position, limits,
+                                             self.tube_fraction * self.precision)
         self.f = unit.with_eps(self.eps, self.eta)
         self.law = ChainLaw(self.f, K=-self.gain)
         self.n_angles = self.f.n_angles
-        self.tube = _chain_tube(self.f, chart)
+        self.tube = _chain_tube(self.f, chart, self.vehicle)
         super().__init__()
 
     def _controls(self, q, alpha, pose, twist):
-        x, N, g0 = self.chart.terms(self.vehicle.relative(q, pose), twist)
-        U = self.law.extended_control_for(x, alpha, g0)
-        u1, u2 = (U[0], U[1]) if U.ndim == 1 else (U[..., 0], U[..., 1])
+        q_rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
+        x, N, g0 = self.chart.terms(q_rel, comp.split(twist))
+        u1, u2, *alpha_dot = self.law.components(x, comp.split(alpha), g0)
         n11, n12, n21, n22 = N
         det = n11 * n22 - n12 * n21
-        return comp.join(((n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det)), U[..., 2:]
+        w = comp.join(((n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det))
+        return w, comp.join(alpha_dot)
 
     def _alpha_cost(self, q, pose, alpha):
         x = self.chart.phi(self.vehicle.relative(q, pose))
@@ -279,6 +294,8 @@ class ChartTracker(Tracker):
                 "n": self.chart.n, "eps": self.eps, "eta": self.eta, "mu": list(self.f.mu),
                 "K": -self.gain, "tube_radius": self.tube.position_radius,
                 "tube_heading_bound": self.tube.heading_bound,
+                **({"tube_steer_bound": self.tube.steer_bound} if self.tube.steer_bound
+                   else {}),
                 "tube_fraction": self.tube_fraction}
 
 
@@ -306,7 +323,7 @@ class SE2Tracker(Tracker):
         self.precision = positive(precision, "precision")
         self.gain = positive(gain, "gain")
         self.tube_fraction = _fraction(tube_fraction)
-        self.heading_bound = _heading_bound(heading_bound)
+        self.heading_bound = _angle_bound(heading_bound, "heading_bound")
         c = float(np.tan(self.heading_bound))
         self.eps = self.tube_fraction * self.precision / _se2_radius(c)
         self.eta = c / self.eps
@@ -349,7 +366,9 @@ class SE2Tracker(Tracker):
         return w, comp.join((alpha_dot,))
 
     def _alpha_cost(self, q, pose, alpha):
-        (zx, zy, zth), _, _ = self.z(np.broadcast_to(q, (*alpha.shape[:-1], 3)), alpha, pose)
+        shape = np.broadcast_shapes(q.shape[:-1], alpha.shape[:-1])
+        (zx, zy, zth), _, _ = self.z(np.broadcast_to(q, (*shape, 3)),
+                                     np.broadcast_to(alpha, (*shape, 1)), pose)
         return zx**2 + zy**2 + zth**2
 
     def describe(self):
@@ -360,10 +379,10 @@ class SE2Tracker(Tracker):
                 "tube_fraction": self.tube_fraction}
 
 
-def _heading_bound(value) -> float:
-    v = positive(value, "heading_bound")
+def _angle_bound(value, name: str) -> float:
+    v = positive(np.pi / 4 if value is None else value, name)
     if v >= np.pi / 2:
-        raise ParameterError(f"heading_bound must be in (0, pi/2) rad, got {value!r}")
+        raise ParameterError(f"{name} must be in (0, pi/2) rad, got {value!r}")
     return v
 
 
@@ -390,46 +409,54 @@ def _chain_exponents(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @cache
-def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int], heading: tuple[int, str],
-                    radius: float, heading_bound: float) -> tuple[float, float]:
-    """(eps, eta) giving the tube a position radius ``radius`` and heading ``heading_bound``.
+def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int],
+                    limits: tuple[tuple[int, float], ...], radius: float) -> tuple[float, float]:
+    """(eps, eta): tube position radius ``radius``, and max |x_i| <= c for each (i, c).
 
-    The heading component h scales as a^p_h b^q_h: the heading bound fixes one line in
-    (log a, log b), along which the position radius is monotone; it is solved on a grid,
-    then checked by refinement and eps shrunk until the radius is not exceeded.
+    Component i scales as a^p_i b^q_i, a = eps, b = eps eta, so in (log a, log b) each
+    limit is a half-plane. The tube is made as wide as the limits allow: one limit is
+    active, which fixes a line along which the position radius is monotone and is solved
+    for; the feasible solution is kept. The grid maximum is then checked by refinement
+    and the radius target lowered until the true radius does not exceed ``radius``.
     """
     n = len(mu) + 2
     unit = chain_transverse_function(n, 1.0, mu=mu)
     k = unit.n_angles
     values = unit.value(torus_grid(k, default_points_per_axis(k, 50_000)))
+    peak = np.max(np.abs(values), axis=tuple(range(values.ndim - 1)))
     p, q = _chain_exponents(n)
-    h, kind = heading
-    target = np.log((np.tan(heading_bound) if kind == "tan" else heading_bound)
-                    / np.max(np.abs(values[..., h])))
     i, j = position
+    caps = [(h, np.log(c / peak[h])) for h, c in limits]
 
-    def scales(s):
-        # the free log-dilation s; the other follows from the heading condition
-        if q[h]:
-            log_a, log_b = s, (target - p[h] * s) / q[h]
-        else:
-            log_a, log_b = target / p[h], s
-        return log_a, log_b
+    def log_radius(A, B):
+        sc = np.exp(p * A + q * B)
+        return np.log(np.max(np.hypot(sc[i] * values[..., i], sc[j] * values[..., j])))
 
-    def log_radius(s, vals=values):
-        log_a, log_b = scales(s)
-        sc = np.exp(p * log_a + q * log_b)
-        return np.log(np.max(np.hypot(sc[i] * vals[..., i], sc[j] * vals[..., j])))
+    def solve(target):
+        for h, cap in caps:
+            if q[h]:
+                point = lambda s, h=h, cap=cap: (s, (cap - p[h] * s) / q[h])  # noqa: E731
+            else:
+                point = lambda s, h=h, cap=cap: (cap / p[h], s)  # noqa: E731
+            g = lambda s, point=point: log_radius(*point(s)) - target  # noqa: E731
+            if g(-40.0) * g(40.0) > 0:
+                continue
+            A, B = point(brentq(g, -40.0, 40.0))
+            if all(p[m] * A + q[m] * B <= c + 1e-9 for m, c in caps):
+                return A, B
+        raise ParameterError(f"no dilation of the (2, {n}) function meets a tube radius "
+                             f"{radius:g} within the angle limits {limits}")
 
-    s = brentq(lambda s: log_radius(s) - np.log(radius), -40.0, 40.0)
-    for _ in range(5):
-        log_a, log_b = scales(s)
-        eps, eta = float(np.exp(log_a)), float(np.exp(log_b - log_a))
+    target = np.log(radius)
+    for _ in range(6):
+        A, B = solve(target)
+        eps, eta = float(np.exp(A)), float(np.exp(B - A))
         true = _position_radius(unit.with_eps(eps, eta), position)
         if true <= radius * (1 + 1e-9):
             break
-        s -= 1.5 * (np.log(true) - np.log(radius)) / max(1.0, *np.abs([p[i], p[j]]))
+        target -= 1.5 * (np.log(true) - np.log(radius))
     return eps, eta
+
 
 def _position_radius(f, position) -> float:
     i, j = position
@@ -438,7 +465,13 @@ def _position_radius(f, position) -> float:
     return -res.value
 
 
-def _chain_tube(f, chart: Chart) -> Tube:
+def _chain_tube(f, chart: Chart, vehicle: Vehicle) -> Tube:
+    pts = default_points_per_axis(f.n_angles, 50_000)
     heading = torus_minimum(lambda a: -np.abs(chart.heading_error(f.value(a))), f.n_angles,
-                            points_per_axis=default_points_per_axis(f.n_angles, 50_000))
-    return Tube(_position_radius(f, chart.position), -heading.value)
+                            points_per_axis=pts)
+    steer = None
+    if "steer" in chart.limits:
+        i, scale = chart.limits["steer"]
+        steer = -torus_minimum(lambda a: -np.arctan(np.abs(f.value(a)[..., i]) / scale),
+                               f.n_angles, points_per_axis=pts).value
+    return Tube(_position_radius(f, chart.position), -heading.value, steer)

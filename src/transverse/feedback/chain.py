@@ -6,12 +6,22 @@ from math import factorial
 
 import numpy as np
 
+from .. import _components as comp
 from ..errors import NotHurwitzError, ShapeError
 from ..functions.base import TransverseFunction
+from ..functions.chain import ChainTransverseFunction
 from ..systems import ChainSystem, DriftFn
 from .base import FeedbackLaw, require_transverse
 
-__all__ = ["ChainLaw", "apply_exp_shift", "chain_shift", "exp_shift", "solve_chain_H"]
+__all__ = [
+    "ChainLaw",
+    "apply_exp_shift",
+    "chain_shift",
+    "exp_shift",
+    "exp_shift_components",
+    "solve_chain_H",
+    "solve_chain_components",
+]
 
 
 def chain_shift(n: int) -> np.ndarray:
@@ -43,46 +53,54 @@ def exp_shift(n: int, s) -> np.ndarray:
 
 
 def apply_exp_shift(s, v: np.ndarray) -> np.ndarray:
-    """e^{A s} v for vectors v of shape (..., n), without forming the matrix.
+    """e^{A s} v for vectors v of shape (..., n), without forming the matrix."""
+    return comp.join(exp_shift_components(s, comp.split(np.asarray(v, dtype=float))))
 
-    A v shifts components 2..n-1 down by one (1-based), so the finite series is n-2 shifts.
+
+def exp_shift_components(s, v) -> list:
+    """e^{A s} v on components: (e^{A s} v)_i = v_i + sum_{1 <= j < i} s^(i-j)/(i-j)! v_j.
+
+    0-based; component 0 is unchanged and does not feed the others (A's first column is 0).
     """
-    s = np.asarray(s, dtype=float)[..., None]
-    out = v.copy()
-    term = v
-    for j in range(1, v.shape[-1] - 1):
-        shifted = np.zeros_like(term)
-        shifted[..., 2:] = term[..., 1:-1]
-        term = shifted * (s / j)
-        out += term
-    return out
+    n = len(v)
+    powers = [1.0, s]
+    for j in range(2, n - 1):
+        powers.append(powers[-1] * s / j)
+    return [v[0], *(sum(powers[i - j] * v[j] for j in range(1, i + 1)) for i in range(1, n))]
 
 
 def solve_chain_H(value: np.ndarray, jac: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve H U = rhs for the chain's H = [g1(f) | g2 | -df/dalpha], batched.
+    """Solve H U = rhs for the chain's H = [g1(f) | g2 | -df/dalpha], batched."""
+    n = value.shape[-1]
+    J = [list(comp.split(jac[..., i, :])) for i in range(n)]
+    return comp.join(solve_chain_components(list(comp.split(value)), J,
+                                            list(comp.split(rhs))))
+
+
+def solve_chain_components(value: list, jac: list, rhs: list) -> list:
+    """:func:`solve_chain_H` on components (value, rhs: n lists; jac: n x (n-2)).
 
     The structure of g1 = (1, 0, f2, ..., f_{n-1}) and g2 = e2 eliminates u1 and u2
     exactly: rows 3..n give (f_{i-1} J_1 - J_i) alpha_dot = rhs_i - f_{i-1} rhs_1, an
     (n-2) x (n-2) system (a scalar for n = 3), then u1 = rhs_1 + J_1 alpha_dot and
-    u2 = rhs_2 + J_2 alpha_dot, with J_i the i-th row of df/dalpha. Much faster than a
-    batched LU of H for the small matrices of a control loop.
+    u2 = rhs_2 + J_2 alpha_dot, with J_i the i-th row of df/dalpha (1-based). Far cheaper
+    than a batched LU of H for the small matrices of a control loop.
     """
-    f_prev = value[..., 1:-1, None]  # f_{i-1} for rows i = 3..n
-    M = f_prev * jac[..., :1, :] - jac[..., 2:, :]
-    b = rhs[..., 2:] - value[..., 1:-1] * rhs[..., :1]
-    k = M.shape[-1]
+    n = len(value)
+    k = n - 2
+    M = [[value[r + 1] * jac[0][c] - jac[r + 2][c] for c in range(k)] for r in range(k)]
+    b = [rhs[r + 2] - value[r + 1] * rhs[0] for r in range(k)]
     if k == 1:
-        alpha_dot = b / M[..., 0]
+        ad = [b[0] / M[0][0]]
     elif k == 2:
-        det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
-        alpha_dot = np.stack([M[..., 1, 1] * b[..., 0] - M[..., 0, 1] * b[..., 1],
-                              M[..., 0, 0] * b[..., 1] - M[..., 1, 0] * b[..., 0]], -1)
-        alpha_dot /= det[..., None]
+        det = M[0][0] * M[1][1] - M[0][1] * M[1][0]
+        ad = [(M[1][1] * b[0] - M[0][1] * b[1]) / det, (M[0][0] * b[1] - M[1][0] * b[0]) / det]
     else:
-        alpha_dot = np.linalg.solve(M, b[..., None])[..., 0]
-    u1 = rhs[..., 0] + np.einsum("...j,...j->...", jac[..., 0, :], alpha_dot)
-    u2 = rhs[..., 1] + np.einsum("...j,...j->...", jac[..., 1, :], alpha_dot)
-    return np.concatenate([u1[..., None], u2[..., None], alpha_dot], axis=-1)
+        Ma = comp.join([comp.join(row) for row in M])
+        ad = list(comp.split(np.linalg.solve(Ma, comp.join(b)[..., None])[..., 0]))
+    u1 = rhs[0] + sum(jac[0][c] * ad[c] for c in range(k))
+    u2 = rhs[1] + sum(jac[1][c] * ad[c] for c in range(k))
+    return [u1, u2, *ad]
 
 
 def as_hurwitz(K, n: int) -> np.ndarray:
@@ -134,6 +152,9 @@ class ChainLaw(FeedbackLaw):
         self.f = f
         self.n = f.n
         self.K = as_hurwitz(K, self.n)
+        # the non-zero entries of K per row, so a diagonal K costs n products
+        self._K_rows = [[(float(K_ij), j) for j, K_ij in enumerate(row) if K_ij != 0]
+                        for row in self.K]
         self.certificate = require_transverse(self.system, f)
 
     def extended_control(self, t, x, alpha):
@@ -148,13 +169,25 @@ class ChainLaw(FeedbackLaw):
         chart's Jacobian applied to the reference frame's motion. No input checks: x,
         alpha and g0 must be float arrays of trailing shapes n, n - 2 and n.
         """
-        value, jac = self.f._evaluate(alpha)
-        x_tilde = x - value
-        x1 = x[..., 0]
-        rhs = apply_exp_shift(x1, apply_exp_shift(-x1, x_tilde) @ self.K.T)
-        rhs[..., 2:] += g0[..., :1] * x_tilde[..., 1:-1]  # g0_1 A x~
-        rhs -= g0
-        return solve_chain_H(value, jac, rhs)
+        return comp.join(self.components(comp.split(x), comp.split(alpha), comp.split(g0)))
+
+    def components(self, x, alpha, g0) -> list:
+        """(17) on components: x, g0 of length n, alpha of n - 2; returns U_bar's n parts."""
+        n = self.n
+        if isinstance(self.f, ChainTransverseFunction):
+            value, jac = self.f.components(alpha)
+        else:
+            v, J = self.f.value_and_jacobian(comp.join(alpha))
+            value = list(comp.split(v))
+            jac = [list(comp.split(J[..., i, :])) for i in range(n)]
+        x_tilde = [xi - fi for xi, fi in zip(x, value, strict=True)]
+        x1 = x[0]
+        z = exp_shift_components(-x1, x_tilde)
+        Kz = [sum(kij * z[j] for kij, j in row) for row in self._K_rows]
+        rhs = exp_shift_components(x1, Kz)
+        # + g0_1 A x~ - g0; A x~ shifts x~_1..x~_{n-2} down into rows 2..n-1 (0-based)
+        rhs = [rhs[i] - g0[i] + (g0[0] * x_tilde[i - 1] if i >= 2 else 0.0) for i in range(n)]
+        return solve_chain_components(value, jac, rhs)
 
     def z(self, x, alpha) -> np.ndarray:
         """z = e^{-A x1} (x - f(alpha)), the coordinates in which z' = K z."""

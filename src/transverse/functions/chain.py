@@ -23,8 +23,10 @@ from importlib import resources
 from math import factorial
 
 import numpy as np
+import sympy as sp
 from scipy.optimize import brentq, minimize
 
+from .. import _components as comp
 from .._validate import positive
 from ..errors import DimensionError, ParameterError, ShapeError
 from ..systems import ChainSystem
@@ -118,6 +120,7 @@ class ChainTransverseFunction(TransverseFunction):
         self.n_angles = self.n - 2
         self.weights = chain_weights(self.n)
         self._scale = self.eps**self.weights * np.where(np.arange(self.n) >= 1, self.eta, 1.0)
+        self._scale_list = self._scale.tolist()
 
     def with_eps(self, eps: float, eta: float = 1.0) -> ChainTransverseFunction:
         """The same coefficients with other dilations eps and eta."""
@@ -126,6 +129,21 @@ class ChainTransverseFunction(TransverseFunction):
     def _evaluate(self, alpha):
         value, jac = self._form(alpha, self.mu)
         return value * self._scale, jac * self._scale[:, None]
+
+    def components(self, alpha: tuple) -> tuple[list, list]:
+        """Value and Jacobian on components: ``alpha`` is a tuple of n-2 angle components.
+
+        Returns the n value components and the n x (n-2) Jacobian as nested lists; the hot
+        path of the feedback laws (numpy scalars for one state).
+        """
+        n, k, sc = self.n, self.n_angles, self._scale_list
+        if self.construction == "product":
+            flat = _product_form_fn(n)(*alpha, *self.mu)
+            value = [flat[i] * sc[i] for i in range(n)]
+            jac = [[flat[n + i * k + j] * sc[i] for j in range(k)] for i in range(n)]
+            return value, jac
+        v, J = self._evaluate(comp.join(alpha))
+        return list(comp.split(v)), [list(comp.split(J[..., i, :])) for i in range(n)]
 
     @property
     def size(self) -> float:
@@ -172,47 +190,44 @@ def _product_form(alpha: np.ndarray, mu: tuple[float, ...]) -> tuple[np.ndarray,
     The product is taken in the chain's group, (x*y)_1 = x1 + y1,
     (x*y)_k = y_k + sum_{j<=k-2} x_{k-j} y1^j / j!, for which g1 and g2 are left-invariant;
     h_l is f^3's circle in the coordinates (x1, x_{l-1}, x_l) with weights. Prop. 2's
-    recursion is this product truncated to R^l at every level. In closed form, with
-    s_k = sum_{j=3..k} mu_j sin a_j (s_2 = 0), c_k = mu_k^{k-2} cos a_k and
+    recursion is this product truncated to R^l at every level. See :func:`_product_form_fn`
+    for the closed form.
+    """
+    n = len(mu) + 2
+    flat = comp.join(_product_form_fn(n)(*comp.split(alpha), *mu))
+    return flat[..., :n], flat[..., n:].reshape(*flat.shape[:-1], n, n - 2)
+
+
+@cache
+def _product_form_fn(n: int):
+    """The closed form of the product, lambdified once per n with mu as arguments.
+
+    With s_k = sum_{j=3..k} mu_j sin a_j (s_2 = 0), c_k = mu_k^{k-2} cos a_k and
     d_k = mu_k^{k-1} sin(2 a_k) / 4:
 
         f_1 = s_n,
         f_i = sum_{k=3}^{min(i+1, n)} c_k s_{k-1}^{i+1-k} / (i+1-k)!
               + sum_{k=3}^{i} d_k s_{k-1}^{i-k} / (i-k)!          (i = 2..n)
+
+    Returns ``fn(a_3..a_n, mu_3..mu_n) -> [f_1..f_n, df_1/da_3, ..., df_n/da_n]`` (the
+    Jacobian row-major), sympy's exact derivative with common subexpressions shared; it
+    runs on numpy scalars (one robot) and on arrays (a batch or a grid) alike.
     """
-    n = len(mu) + 2
-    batch = alpha.shape[:-1]
-    sin, cos = np.sin(alpha), np.cos(alpha)
-    sin2, cos2 = 2.0 * sin * cos, cos * cos - sin * sin
-    mu_arr = np.asarray(mu)
-    # s[..., k] = s_k for k = 2..n (index k - 2) and its Jacobian.
-    terms = mu_arr * sin
-    s = np.concatenate([np.zeros((*batch, 1)), np.cumsum(terms, axis=-1)], axis=-1)
-    ds = np.zeros((*batch, n - 1, n - 2))
+    a = sp.symbols(f"a3:{n + 1}", real=True)
+    m = sp.symbols(f"m3:{n + 1}", real=True)
+    s = {2: sp.Integer(0)}
     for k in range(3, n + 1):
-        ds[..., k - 2, : k - 2] = mu_arr[: k - 2] * cos[..., : k - 2]
-    f = np.zeros((*batch, n))
-    jac = np.zeros((*batch, n, n - 2))
-    f[..., 0], jac[..., 0, :] = s[..., n - 2], ds[..., n - 2, :]
-
-    def add(i, coef, dcoef, k, p):
-        """Add coef * s_{k-1}^p / p! to component i (1-based); coef depends on a_k only."""
-        sk, dsk = s[..., k - 3], ds[..., k - 3, :]
-        power = sk**p / factorial(p)
-        f[..., i - 1] += coef * power
-        jac[..., i - 1, k - 3] += dcoef * power
-        if p > 0:
-            jac[..., i - 1, :] += (coef * sk ** (p - 1) / factorial(p - 1))[..., None] * dsk
-
-    for k in range(3, n + 1):
-        m, j = mu[k - 3], k - 3
-        c, dc = m ** (k - 2) * cos[..., j], -(m ** (k - 2)) * sin[..., j]
-        d, dd = m ** (k - 1) * sin2[..., j] / 4, m ** (k - 1) * cos2[..., j] / 2
-        for i in range(max(2, k - 1), n + 1):
-            add(i, c, dc, k, i + 1 - k)
-        for i in range(k, n + 1):
-            add(i, d, dd, k, i - k)
-    return f, jac
+        s[k] = s[k - 1] + m[k - 3] * sp.sin(a[k - 3])
+    c = {k: m[k - 3] ** (k - 2) * sp.cos(a[k - 3]) for k in range(3, n + 1)}
+    d = {k: m[k - 3] ** (k - 1) * sp.sin(a[k - 3]) * sp.cos(a[k - 3]) / 2
+         for k in range(3, n + 1)}
+    f = [s[n]]
+    for i in range(2, n + 1):
+        f.append(sum(c[k] * s[k - 1] ** (i + 1 - k) / factorial(i + 1 - k)
+                     for k in range(3, min(i + 1, n) + 1))
+                 + sum(d[k] * s[k - 1] ** (i - k) / factorial(i - k) for k in range(3, i + 1)))
+    jac = sp.Matrix(f).jacobian(sp.Matrix(a))
+    return sp.lambdify([*a, *m], [*f, *jac], modules="numpy", cse=True)
 
 
 CONSTRUCTIONS = {"product": _product_form, "paper": _chain_recursion}

@@ -105,14 +105,18 @@ class Vehicle:
         Position R(-theta_r) (p - p_r); every heading minus theta_r, wrapped to [-pi, pi);
         shape variables unchanged. The kinematics are the same in this frame.
         """
-        parts = list(comp.split(q))
-        xr, yr, thr = comp.split(ref_pose)
+        return comp.join(self.relative_components(comp.split(q), comp.split(ref_pose)))
+
+    def relative_components(self, q: tuple, ref_pose: tuple) -> list:
+        """:meth:`relative` on components."""
+        parts = list(q)
+        xr, yr, thr = ref_pose
         c, s = np.cos(thr), np.sin(thr)
         dx, dy = parts[0] - xr, parts[1] - yr
         parts[0], parts[1] = c * dx + s * dy, c * dy - s * dx
         for i in self.heading_indices:
             parts[i] = comp.wrap_angle(parts[i] - thr)
-        return comp.join(parts)
+        return parts
 
     # --- geometry --------------------------------------------------------------------------
     def tracked_pose(self, q: np.ndarray) -> np.ndarray:
@@ -122,13 +126,27 @@ class Vehicle:
     def constraint_residual(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The no-slip constraints recomputed from a recorded motion q(t), by differences.
 
-        Returns (T, ..., k) residuals in m/s (or rad/s), zero for an admissible motion up to
-        the differencing error, which is second order in the sample spacing.
+        Each interval [t_k, t_k+1] gives a chord; the constraints are evaluated on it at the
+        interval's midpoint. Returns (T-1, ..., k) residuals in m/s (or rad/s): zero for an
+        admissible motion up to a differencing error of second order in the spacing (and
+        exactly zero for a unicycle arc with held controls), O(speed) for a skid.
         """
         raise NotImplementedError
 
+    @staticmethod
+    def _chords(t, q):
+        """Per interval: chord velocity (vx, vy) and the midpoint configuration."""
+        dt = np.diff(t).reshape(-1, *[1] * (q.ndim - 1))
+        dq = np.diff(q, axis=0) / dt
+        mid = (q[1:] + q[:-1]) / 2
+        return dq, mid
+
     def check_domain(self, q: np.ndarray, name: str = "initial configuration") -> None:
         """Raise :class:`DomainError` if ``q`` is outside the model's domain."""
+
+    def domain_violation(self, q: np.ndarray) -> np.ndarray:
+        """Boolean (...): where ``q`` is outside the model's domain (nowhere by default)."""
+        return np.zeros(q.shape[:-1], dtype=bool)
 
     def outlines(self, q: np.ndarray) -> list[np.ndarray]:
         """Polygons to draw (bodies and wheels), each (..., k, 2) in world coordinates."""

@@ -51,15 +51,19 @@ class Car(Vehicle):
         return v * np.cos(th), v * np.sin(th), v * np.tan(phi) / self.wheelbase, phi_dot
 
     def constraint_residual(self, t, q):
-        """Lateral velocity of the rear axle and theta' - v tan(steer) / L, (T, ..., 2)."""
-        dx, dy, dth = (np.gradient(q[..., i], t, axis=0) for i in (0, 1, 2))
-        th, phi = q[..., 2], q[..., 3]
+        """Lateral velocity of the rear axle and theta' - v tan(steer) / L, (T-1, ..., 2)."""
+        dq, mid = self._chords(t, q)
+        dx, dy, dth = dq[..., 0], dq[..., 1], dq[..., 2]
+        th, phi = mid[..., 2], mid[..., 3]
         v = dx * np.cos(th) + dy * np.sin(th)
         lateral = -dx * np.sin(th) + dy * np.cos(th)
         return np.stack([lateral, dth - v * np.tan(phi) / self.wheelbase], axis=-1)
 
     def check_domain(self, q, name="initial configuration"):
         check_angles_below(np.asarray(q, dtype=float), [3], ["steer"], name)
+
+    def domain_violation(self, q):
+        return ~(np.abs(q[..., 3]) < np.pi / 2)
 
     def outlines(self, q):
         x, y, th, phi = (q[..., i] for i in range(4))
@@ -87,4 +91,6 @@ class Car(Vehicle):
         L = self.wheelbase
         return Chart(self, [x, sp.tan(phi) / (L * sp.cos(th) ** 3), sp.tan(th), y], "local",
                      position=(0, 3), heading=(2, "tan"),
-                     domain=[(th, "theta - theta_r"), (phi, "steer")])
+                     domain=[(th, "theta - theta_r"), (phi, "steer")],
+                     # |tan(steer)| = L cos^3(theta) |x2| <= L |x2|
+                     limits={"steer": (1, 1 / L)})

@@ -24,7 +24,6 @@ from collections.abc import Sequence
 import numpy as np
 import sympy as sp
 
-from .. import _components as comp
 from .._symbolic import lambdify_matrix, lambdify_vector
 from .._validate import as_batch
 from ..errors import DomainError
@@ -62,6 +61,10 @@ class Chart:
         ``"tan"`` for x_i = tan(e), ``"minus"`` for x_i = -e.
     domain : sequence of (sympy expression, str)
         Conditions |expr(q_rel)| < pi/2 defining the chart's domain, with their names.
+    limits : dict, optional
+        Angles the tube must keep small, by name, as ``name: (i, scale)``: an angle bound b
+        holds in the tube if |x_i| <= scale * tan(b) there. The heading error is always
+        one (from ``heading``); a car adds its steering angle.
 
     Notes
     -----
@@ -71,7 +74,8 @@ class Chart:
 
     def __init__(self, vehicle: Vehicle, exprs: Sequence, name: str,
                  position: tuple[int, int], heading: tuple[int, str],
-                 domain: Sequence[tuple[sp.Expr, str]] = ()) -> None:
+                 domain: Sequence[tuple[sp.Expr, str]] = (),
+                 limits: dict[str, tuple[int, float]] | None = None) -> None:
         self.vehicle = vehicle
         self.name = name
         self.symbols = vehicle.symbols()
@@ -81,6 +85,7 @@ class Chart:
         self.heading_index, self.heading_kind = heading
         if self.heading_kind not in ("tan", "minus"):
             raise ValueError(f"heading kind must be 'tan' or 'minus', got {self.heading_kind!r}")
+        self.limits = dict(limits or {})
         self.jacobian_expr = self.phi_expr.jacobian(sp.Matrix(self.symbols))
         DB = self.jacobian_expr * vehicle.symbolic_B()
         self.input_expr = DB[:2, :]
@@ -103,29 +108,38 @@ class Chart:
         q_rel = as_batch(q_rel, self.vehicle.dim, "relative configuration")
         return self._jac(*np.moveaxis(q_rel, -1, 0))
 
-    def terms(self, q_rel: np.ndarray, xi_r: np.ndarray):
+    def terms(self, q_rel, xi_r):
         """Chain state x, input map N (u = N w) and perturbation g0 = DPhi E xi_r.
+
+        On components, the hot path of a tracker.
 
         Parameters
         ----------
-        q_rel : (..., dim) array
-        xi_r : (..., 3) array
+        q_rel : sequence of dim components
+            The relative configuration.
+        xi_r : sequence of 3 components
             The reference's body twist (a_r, b_r, omega_r).
 
         Returns
         -------
-        x : (..., n) array
-        N : tuple of 4 components (N11, N12, N21, N22), each (...) or a scalar
-        g0 : (..., n) array
+        x : list of n components
+        N : tuple of 4 components (N11, N12, N21, N22)
+        g0 : list of n components
         """
         n = self.n
-        out = self._terms(*comp.split(q_rel))
-        a, b, om = comp.split(xi_r)
-        x = comp.join(out[:n])
-        N = tuple(out[n:n + 4])
+        out = self._terms(*q_rel)
+        a, b, om = xi_r
         D = out[n + 4:]
-        g0 = comp.join([D[3 * i] * a + D[3 * i + 1] * b + D[3 * i + 2] * om for i in range(n)])
-        return x, N, g0
+        g0 = [D[3 * i] * a + D[3 * i + 1] * b + D[3 * i + 2] * om for i in range(n)]
+        return out[:n], tuple(out[n:n + 4]), g0
+
+    def limit_component(self, name: str, bound: float) -> tuple[int, float]:
+        """(i, c): the angle ``name`` stays within ``bound`` in the tube if |x_i| <= c."""
+        if name == "heading":
+            i = self.heading_index
+            return i, float(np.tan(bound) if self.heading_kind == "tan" else bound)
+        i, scale = self.limits[name]
+        return i, float(scale * np.tan(bound))
 
     def heading_error(self, x: np.ndarray) -> np.ndarray:
         """The tracked body's heading error from chain coordinates x (..., n)."""

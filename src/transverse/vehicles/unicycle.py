@@ -47,10 +47,10 @@ class Unicycle(Vehicle):
         return v * np.cos(th), v * np.sin(th), om
 
     def constraint_residual(self, t, q):
-        """Lateral velocity -x' sin theta + y' cos theta of the axle midpoint, (T, ..., 1)."""
-        dx, dy = (np.gradient(q[..., i], t, axis=0) for i in (0, 1))
-        th = q[..., 2]
-        return (-dx * np.sin(th) + dy * np.cos(th))[..., None]
+        """Lateral velocity -x' sin theta + y' cos theta of the axle midpoint, (T-1, ..., 1)."""
+        dq, mid = self._chords(t, q)
+        th = mid[..., 2]
+        return (-dq[..., 0] * np.sin(th) + dq[..., 1] * np.cos(th))[..., None]
 
     def outlines(self, q):
         x, y, th = q[..., 0], q[..., 1], q[..., 2]

@@ -1,0 +1,91 @@
+"""Tracking benchmarks (issue 3): prints a table; not a test.
+
+* ns per robot-step for 10^4 unicycles run together (1 kHz sampled-data, RK4 in between);
+* us per ``tracker.step`` for one robot, per tracker;
+* wall time of 20 s of one-robot tracking at 1 kHz;
+* the price of precision: max |v|, |omega| (or steer rate) after the transient on
+  ``sideways`` against the precision asked.
+
+Usage: python benchmarks/bench_tracking.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import transverse as tv
+
+TRACKERS = [("unicycle", "se2"), ("unicycle", "local"), ("unicycle", "global"), ("car", "local")]
+
+
+def start(vehicle: str) -> list[float]:
+    return [0.5, -0.5, 0.3] + ([0.1] if vehicle == "car" else [])
+
+
+def per_step_us(vehicle: str, chart: str, repeats: int) -> float:
+    tracker = tv.Tracker.for_vehicle(vehicle, 0.2, chart=chart)
+    ref = tv.Reference.builtin("sideways")
+    states = ref.at(np.arange(repeats) * 1e-3)
+    arrays = states.as_array()
+    q = np.array(start(vehicle))
+    tracker.step(0.0, q, arrays[0])
+    tic = time.perf_counter()
+    for i in range(1, repeats):
+        tracker.step(i * 1e-3, q, arrays[i])
+    return (time.perf_counter() - tic) / (repeats - 1) * 1e6
+
+
+def batch_ns(n_robots: int, seconds: float) -> float:
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2)
+    rng = np.random.default_rng(0)
+    q0 = np.column_stack([rng.uniform(-1, 1, (n_robots, 2)), rng.uniform(-3, 3, n_robots)])
+    res = tv.simulate(tracker, "circle", q0, seconds, rate=1000.0)
+    return res.wall_time / (len(res.t) - 1) / n_robots * 1e9
+
+
+def one_robot_wall(vehicle: str, chart: str) -> tuple[float, bool]:
+    tracker = tv.Tracker.for_vehicle(vehicle, 0.2, chart=chart)
+    res = tv.simulate(tracker, "circle", start(vehicle), 20.0, rate=1000.0)
+    return res.wall_time, res.metrics()["holds"]
+
+
+def effort(vehicle: str, chart: str, precisions) -> list[tuple]:
+    rows = []
+    for p in precisions:
+        tracker = tv.Tracker.for_vehicle(vehicle, p, chart=chart)
+        res = tv.simulate(tracker, "sideways", start(vehicle), 30.0, rate=1000.0)
+        m = res.metrics(transient=15.0)
+        c1, c2 = res.vehicle.control_names
+        rows.append((p, m["max_position_error"], m[f"max_abs_{c1}_after_transient"],
+                     m[f"max_abs_{c2}_after_transient"], m["holds"]))
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and robots")
+    args = parser.parse_args()
+    repeats = 2_000 if args.quick else 20_000
+    print("us per tracker.step, one robot")
+    for vehicle, chart in TRACKERS:
+        print(f"  {vehicle:9s} {chart:7s} {per_step_us(vehicle, chart, repeats):8.2f}")
+    n = 1_000 if args.quick else 10_000
+    print(f"ns per robot-step, {n} unicycles (se2), 1 kHz sampled, RK4: "
+          f"{batch_ns(n, 0.2 if args.quick else 1.0):.1f}")
+    print("wall time of 20 s of one-robot tracking at 1 kHz (circle)")
+    for vehicle, chart in TRACKERS:
+        wall, holds = one_robot_wall(vehicle, chart)
+        print(f"  {vehicle:9s} {chart:7s} {wall:6.3f} s  holds={holds}")
+    precisions = (0.1, 0.3) if args.quick else (0.05, 0.1, 0.2, 0.3, 0.5)
+    print("price of precision on sideways (0.3 m/s), after a 15 s transient")
+    print("  tracker           precision  max err  max|u1|  max|u2|  holds")
+    for vehicle, chart in TRACKERS:
+        for p, err, u1, u2, holds in effort(vehicle, chart, precisions):
+            print(f"  {vehicle:9s} {chart:7s} {p:9.2f} {err:8.3f} {u1:8.2f} {u2:8.2f}  {holds}")
+
+
+if __name__ == "__main__":
+    main()

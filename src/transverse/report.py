@@ -1,0 +1,81 @@
+"""What a run leaves behind: trajectory.csv, metrics.json, figures, and a summary table.
+
+Files are written to a temporary folder beside the destination and moved in only when all
+of them exist, so a failed run leaves no partial output.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from .simulate import Result
+
+__all__ = ["default_initial", "summary_table", "write_run"]
+
+
+def default_initial(vehicle, ref_pose, offset=(-0.4, 0.3, 0.4)):
+    """A start off the reference: ``offset`` (dx, dy, dtheta) in the reference's frame.
+
+    Steering and trailer angles start aligned (zero relative angles).
+    """
+    import numpy as np
+
+    x, y, th = (float(v) for v in ref_pose)
+    dx, dy, dth = offset
+    q = np.zeros(vehicle.dim)
+    q[0] = x + np.cos(th) * dx - np.sin(th) * dy
+    q[1] = y + np.sin(th) * dx + np.cos(th) * dy
+    for i in vehicle.heading_indices:
+        q[i] = th + dth
+    return q
+
+
+def write_run(result: Result, directory, *, animate: bool = False, name: str = "tracking",
+              metrics: dict | None = None) -> list[Path]:
+    """Write ``trajectory.csv``, ``metrics.json``, ``NAME.png`` (and ``NAME.gif``).
+
+    Returns the paths written. Existing files of the same names are replaced.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".transverse-", dir=directory))
+    try:
+        result.to_csv(tmp / "trajectory.csv")
+        (tmp / "metrics.json").write_text(
+            json.dumps(result.metrics() if metrics is None else metrics, indent=2) + "\n")
+        fig = result.plot(tmp / f"{name}.png")
+        del fig
+        if animate:
+            result.animate(tmp / f"{name}.gif")
+        written = []
+        for item in sorted(tmp.iterdir()):
+            target = directory / item.name
+            os.replace(item, target)
+            written.append(target)
+        return written
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def summary_table(rows: Sequence[tuple[str, Result]]) -> str:
+    """One line per run: precision, eps, settling, errors after the transient, effort."""
+    head = (f"{'run':<22} {'prec':>5} {'eps':>7} {'settle':>7} {'max err':>8} {'rms err':>8} "
+            f"{'max head':>8} {'max|u1|':>8} {'max|u2|':>8} {'holds':>5} {'wall':>6}")
+    lines = [head, "-" * len(head)]
+    for label, res in rows:
+        m = res.metrics()
+        c1, c2 = res.vehicle.control_names
+        settle = "never" if m["settling_time"] is None else f"{m['settling_time']:.2f}"
+        lines.append(
+            f"{label:<22} {m['precision']:5.2f} {m['eps']:7.4f} {settle:>7} "
+            f"{m['max_position_error']:8.4f} {m['rms_position_error']:8.4f} "
+            f"{m['max_heading_error']:8.3f} {m[f'max_abs_{c1}']:8.2f} {m[f'max_abs_{c2}']:8.2f} "
+            f"{'yes' if m['holds'] else 'NO':>5} {m['wall_time']:6.2f}")
+    lines.append("errors in m (heading in rad) after the transient; u1, u2 = "
+                 "(v, omega) or (v, steer_rate); wall = integration seconds")
+    return "\n".join(lines)
