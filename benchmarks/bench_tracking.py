@@ -53,13 +53,20 @@ def one_robot_wall(vehicle: str, chart: str) -> tuple[float, bool]:
 
 
 def effort(vehicle: str, chart: str, precisions) -> list[tuple]:
+    """Sideways at 0.3 m/s; the car's loop runs at 5 kHz below precision 0.2 (1 kHz is not
+    enough there, see the tests)."""
     rows = []
     for p in precisions:
+        rate = 5000.0 if vehicle == "car" and p < 0.2 else 1000.0
         tracker = tv.Tracker.for_vehicle(vehicle, p, chart=chart)
-        res = tv.simulate(tracker, "sideways", start(vehicle), 30.0, rate=1000.0)
+        try:
+            res = tv.simulate(tracker, "sideways", start(vehicle), 30.0, rate=rate)
+        except tv.TransverseError as err:
+            rows.append((p, rate, float("nan"), float("nan"), float("nan"), str(err)[:40]))
+            continue
         m = res.metrics(transient=15.0)
         c1, c2 = res.vehicle.control_names
-        rows.append((p, m["max_position_error"], m[f"max_abs_{c1}_after_transient"],
+        rows.append((p, rate, m["max_position_error"], m[f"max_abs_{c1}_after_transient"],
                      m[f"max_abs_{c2}_after_transient"], m["holds"]))
     return rows
 
@@ -81,10 +88,11 @@ def main() -> None:
         print(f"  {vehicle:9s} {chart:7s} {wall:6.3f} s  holds={holds}")
     precisions = (0.1, 0.3) if args.quick else (0.05, 0.1, 0.2, 0.3, 0.5)
     print("price of precision on sideways (0.3 m/s), after a 15 s transient")
-    print("  tracker           precision  max err  max|u1|  max|u2|  holds")
+    print("  tracker           precision  rate Hz  max err  max|u1|  max|u2|  holds")
     for vehicle, chart in TRACKERS:
-        for p, err, u1, u2, holds in effort(vehicle, chart, precisions):
-            print(f"  {vehicle:9s} {chart:7s} {p:9.2f} {err:8.3f} {u1:8.2f} {u2:8.2f}  {holds}")
+        for p, rate, err, u1, u2, holds in effort(vehicle, chart, precisions):
+            print(f"  {vehicle:9s} {chart:7s} {p:9.2f} {rate:8.0f} {err:8.3f} {u1:8.2f} "
+                  f"{u2:8.2f}  {holds}")
 
 
 if __name__ == "__main__":

@@ -19,8 +19,7 @@ def split(a: np.ndarray) -> tuple:
 
 def join(parts) -> np.ndarray:
     """Stack components along a new last axis, broadcasting constants and scalars."""
-    shapes = {np.shape(p) for p in parts}
-    if shapes == {()}:
+    if not any(isinstance(p, np.ndarray) and p.ndim for p in parts):
         return np.array(parts, dtype=float)
     return np.stack(np.broadcast_arrays(*(np.asarray(p, dtype=float) for p in parts)), axis=-1)
 

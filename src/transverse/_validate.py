@@ -24,7 +24,7 @@ def as_batch(value, trailing: int, name: str) -> np.ndarray:
 
 def check_finite(arr: np.ndarray, name: str) -> None:
     """Raise :class:`NonFiniteError` naming the first non-finite entry of ``arr``."""
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))[0]
         where = tuple(int(i) for i in bad)
         raise NonFiniteError(f"{name} contains {arr[where]!r} at index {where}")

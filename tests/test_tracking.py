@@ -1,0 +1,316 @@
+"""Vehicles tracking references, simulated in the world frame.
+
+What is checked is the theory: the charts put the error dynamics in chain form with
+g0 = DPhi E xi_r (against finite differences of the world-frame motion), the laws give
+z' = K z (Prop. 3) and z' = -k z (SE(2)) along world-frame simulations, the tube has the
+radius the precision asks for, and every vehicle on every built-in reference stays within
+the precision after the transient while its recorded motion satisfies its no-slip
+constraints.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import transverse as tv
+from transverse.systems import ChainSystem
+
+CHARTS = [("unicycle", "local"), ("unicycle", "global"), ("car", "local")]
+TRACKERS = [("unicycle", "se2"), *CHARTS]
+
+
+def start_near(ref: tv.Reference, vehicle: tv.Vehicle, offset: float) -> np.ndarray:
+    """A start ``offset`` off the reference's initial pose in x, y and heading."""
+    p0 = ref.at(ref.t0).pose
+    q0 = np.zeros(vehicle.dim)
+    q0[:3] = p0 + np.array([offset, -offset, offset])
+    return q0
+
+
+# --- charts -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("kind", "chart"), CHARTS)
+def test_chart_puts_the_world_frame_error_in_chain_form(kind, chart):
+    """d/dt Phi(q_rel(t)) = G(x) N w + g0 with g0 = DPhi E xi_r, for any reference motion.
+
+    The left side is a central difference of the chart along a world-frame motion of the
+    vehicle (its own kinematics, random held controls) and an arbitrary, non-admissible
+    reference motion; nothing of the chart's derivation is used on that side.
+    """
+    rng = np.random.default_rng(1)
+    veh = tv.make_vehicle(kind)
+    ch = veh.chart(chart)
+    G = ChainSystem(ch.n).G
+    for _ in range(20):
+        q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-1.0, 1.0),
+                  rng.uniform(-0.8, 0.8, veh.dim - 3)]
+        w = rng.uniform(-1, 1, 2)
+        ref_pose = rng.uniform(-1, 1, 3)
+        ref_pose[2] = q[2] - rng.uniform(-1.0, 1.0)  # inside the local charts' domain
+        ref_vel = rng.uniform(-1, 1, 3)  # world-frame (vx, vy, omega): any, even sideways
+
+        def x_at(h, q=q, w=w, ref_pose=ref_pose, ref_vel=ref_vel):
+            qh = q + h * veh.rhs(q, w) + h**2 / 2 * _second(veh, q, w)
+            return ch.phi(veh.relative(qh, ref_pose + h * ref_vel))
+
+        h = 1e-5
+        lhs = (x_at(h) - x_at(-h)) / (2 * h)
+        q_rel = veh.relative(q, ref_pose)
+        c, s = np.cos(ref_pose[2]), np.sin(ref_pose[2])
+        xi_r = np.array([c * ref_vel[0] + s * ref_vel[1], c * ref_vel[1] - s * ref_vel[0],
+                         ref_vel[2]])
+        x, N, g0 = ch.terms(list(q_rel), list(xi_r))
+        x = np.array(x, dtype=float)
+        Nm = np.array(N, dtype=float).reshape(2, 2)
+        rhs = G(x) @ (Nm @ w) + np.array(g0, dtype=float)
+        # central difference: truncation h^2 |x'''| / 6 and rounding 1e-16 |x| / h,
+        # relative to the size of the (steeply growing, for the car) chart components
+        np.testing.assert_allclose(lhs, rhs, rtol=1e-6, atol=1e-8 * (1 + np.abs(rhs).max()))
+        assert abs(np.linalg.det(Nm)) > 1e-6, "the chart must make both inputs assignable"
+
+
+def _second(veh, q, w):
+    """q'' for held controls, by a difference of the vector field along itself."""
+    e = 1e-6
+    return (veh.rhs(q + e * veh.rhs(q, w), w) - veh.rhs(q - e * veh.rhs(q, w), w)) / (2 * e)
+
+
+def test_chart_domains_and_relative_configuration():
+    car = tv.Car(wheelbase=0.4)
+    ch = car.chart()
+    assert ch.in_domain(np.array([0.0, 0.0, 1.0, 1.0]))
+    assert not ch.in_domain(np.array([0.0, 0.0, 1.6, 0.0]))
+    assert not ch.in_domain(np.array([0.0, 0.0, 0.0, -1.6]))
+    # Relative configuration: the vehicle seen from a reference at (1, 1) heading pi/2.
+    q_rel = car.relative(np.array([1.0, 2.0, np.pi / 2 + 0.1, 0.3]), np.array([1, 1, np.pi / 2]))
+    np.testing.assert_allclose(q_rel, [1.0, 0.0, 0.1, 0.3], atol=1e-15)
+
+
+# --- the laws along world-frame simulations --------------------------------------------
+
+
+@pytest.mark.parametrize(("kind", "chart"), CHARTS)
+@pytest.mark.parametrize("ref_name", ["sideways", "spin", "circle"])
+def test_chart_law_gives_z_equals_expm_Kt_in_the_world_frame(kind, chart, ref_name):
+    """Prop. 3 through a chart: z = e^{-A x1}(Phi(q_rel) - f(alpha)) obeys z(t) = e^{Kt} z(0)."""
+    tracker = tv.Tracker.for_vehicle(kind, 0.5, chart=chart)
+    ref = tv.Reference.builtin(ref_name)
+    res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.2), 3.0,
+                      rtol=1e-11, atol=1e-12)
+    x = tracker.chart.phi(tracker.vehicle.relative(res.q, res.reference.pose))
+    z = tracker.law.z(x, res.alpha)
+    predicted = np.stack([expm(tracker.law.K * (t - res.t[0])) @ z[0] for t in res.t])
+    assert np.abs(z[-1]).max() < 0.1 * np.abs(z[0]).max()  # it did decay
+    np.testing.assert_allclose(z, predicted, atol=1e-6 * np.abs(z[0]).max())
+
+
+@pytest.mark.parametrize("ref_name", ["sideways", "spin", "figure8", "still"])
+def test_se2_law_gives_exponential_z_in_the_world_frame(ref_name):
+    """SE(2): z = g~ f(alpha)^-1 has z_p(t) = e^{-k1 t} z_p(0), z_th(t) = e^{-k2 t} z_th(0)."""
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.3, gain=1.5)
+    ref = tv.Reference.builtin(ref_name)
+    q0 = start_near(ref, tracker.vehicle, 0.0) + np.array([0.4, -0.3, 2.5])  # heading off 2.5
+    res = tv.simulate(tracker, ref, q0, 3.0, rtol=1e-11, atol=1e-12)
+    (zx, zy, zth), _, _ = tracker.z(res.q, res.alpha, res.reference.pose)
+    decay = np.exp(-1.5 * (res.t - res.t[0]))
+    np.testing.assert_allclose(zx, zx[0] * decay, atol=1e-7)
+    np.testing.assert_allclose(zy, zy[0] * decay, atol=1e-7)
+    np.testing.assert_allclose(zth, zth[0] * decay, atol=1e-7)
+    assert abs(zth[0]) > 1.0, "the start must test the global (no pi/2 limit) property"
+
+
+def test_se2_function_is_transverse_with_the_analytic_determinant():
+    import sympy as sp
+
+    x, y, th = sp.symbols("x y theta")
+    unicycle = tv.ControlAffineSystem([[sp.cos(th), sp.sin(th), 0], [0, 0, 1]], state=[x, y, th])
+    f = tv.SE2TransverseFunction(0.2, 3.0)
+    alpha = np.linspace(0, 2 * np.pi, 50)[:, None]
+    H = tv.transversality_matrix(unicycle, f, alpha)
+    c = 0.2 * 3.0
+    expected = -(0.2**2) * 3.0 / (2 * np.sqrt(1 + c**2 * np.cos(alpha[:, 0]) ** 2))
+    np.testing.assert_allclose(np.linalg.det(H), expected, rtol=1e-12)
+    assert tv.certify(unicycle, f).holds
+
+
+# --- precision -> tube -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("kind", "chart"), TRACKERS)
+@pytest.mark.parametrize("precision", [0.05, 0.3])
+def test_tube_radius_is_the_fraction_of_precision_asked(kind, chart, precision):
+    """The tube's position radius, measured on a fine torus grid, is 0.9 * precision."""
+    tracker = tv.Tracker.for_vehicle(kind, precision, chart=chart)
+    k = tracker.n_angles
+    grid = np.stack(np.meshgrid(*[np.linspace(0, 2 * np.pi, 721 if k == 1 else 181)] * k),
+                    -1).reshape(-1, k)
+    values = tracker.f.value(grid)
+    if chart == "se2":
+        radius = np.hypot(values[:, 0], values[:, 1])
+    else:
+        i, j = tracker.chart.position
+        radius = np.hypot(values[:, i], values[:, j])
+    assert radius.max() <= 0.9 * precision * (1 + 1e-9)
+    assert radius.max() >= 0.9 * precision * (1 - 2e-3)  # grid resolution
+
+
+# --- every vehicle on every reference ---------------------------------------------------
+
+def rate_for(kind: str, precision: float) -> float:
+    """Control rates that keep the bound (see the issue note): the unicycle is content with
+    100 Hz; the car's steering moves at tens to hundreds of rad/s in a tight tube, so it
+    needs 1 kHz at precision 0.3 and 5 kHz at 0.1 (at 1 kHz it leaves the tube on
+    ``sideways`` and blows up on ``line``, ``zigzag``, ``tour``)."""
+    if kind == "unicycle":
+        return 100.0
+    return 1000.0 if precision >= 0.2 else 5000.0
+
+
+@pytest.mark.parametrize("precision", [0.1, 0.3])
+@pytest.mark.parametrize("ref_name", tv.BUILTIN_REFERENCES)
+@pytest.mark.parametrize("kind", ["unicycle", "car"])
+def test_every_vehicle_tracks_every_reference_within_precision(kind, ref_name, precision):
+    tracker = tv.Tracker.for_vehicle(kind, precision)
+    ref = tv.Reference.builtin(ref_name)
+    duration = 25.0 if ref.duration is None else ref.duration
+    res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.1), duration,
+                      rate=rate_for(kind, precision))
+    # K = -I: after 10 s the decaying error is e^-10 ~ 5e-5 of its start.
+    after = res.t >= res.t[0] + 10.0
+    assert res.errors.position[after].max() <= precision
+    # The recorded world-frame motion satisfies the vehicle's own constraints, recomputed
+    # from chords of the trajectory. With held controls a unicycle moves on exact arcs, so
+    # its residual is RK4 and rounding error. The car's steering changes within a period,
+    # so its chords deviate at second order in the spacing h: about h^2 |steer_rate|^2 v
+    # / L, bounded here by 1e-2 of the speeds; a skid would leave O(speed).
+    residual = np.abs(tracker.vehicle.constraint_residual(res.t, res.q)).max()
+    speed = max(1.0, np.abs(res.controls[..., 0]).max())
+    assert residual <= (1e-9 if kind == "unicycle" else 1e-2) * speed
+    if kind == "car":
+        assert np.abs(res.q[:, 3]).max() < np.pi / 2
+        assert np.abs(res.errors.heading).max() < np.pi / 2
+
+
+# --- charts against each other, rates, batches ------------------------------------------
+
+
+@pytest.mark.parametrize("chart", ["se2", "local", "global"])
+@pytest.mark.parametrize("ref_name", ["still", "line", "sideways", "spin", "figure8"])
+def test_unicycle_charts_all_hold_the_bound(chart, ref_name):
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2, chart=chart)
+    ref = tv.Reference.builtin(ref_name)
+    res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.2), 20.0)
+    assert res.errors.position[res.t >= 10.0].max() <= 0.2
+
+
+@pytest.mark.parametrize(("kind", "rate", "holds"), [
+    ("unicycle", 100.0, True), ("unicycle", 1000.0, True),
+    ("car", 1000.0, True),
+])
+def test_sampled_data_rates(kind, rate, holds):
+    """Which control rates keep the bound (precision 0.2, sideways and circle)."""
+    for ref_name in ("sideways", "circle"):
+        tracker = tv.Tracker.for_vehicle(kind, 0.2)
+        ref = tv.Reference.builtin(ref_name)
+        res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.1), 20.0, rate=rate)
+        assert (res.errors.position[res.t >= 10.0].max() <= 0.2) == holds
+
+
+def test_car_at_100_hz_is_refused_with_a_clear_error_when_it_cannot_keep_up():
+    tracker = tv.Tracker.for_vehicle("car", 0.1)
+    ref = tv.Reference.builtin("sideways")
+    with pytest.raises((tv.DomainError, tv.NonFiniteError), match="100 Hz"):
+        tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.4), 20.0, rate=100.0)
+
+
+def test_a_batch_runs_as_arrays_and_equals_single_runs():
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2)
+    rng = np.random.default_rng(3)
+    q0 = np.column_stack([rng.uniform(-1, 1, (5, 2)), rng.uniform(-3, 3, 5)])
+    batch = tv.simulate(tracker, "figure8", q0, 5.0, rate=200.0)
+    assert batch.q.shape == (1001, 5, 3) and batch.alpha.shape == (1001, 5, 1)
+    for i in (0, 4):
+        single = tv.simulate(tracker, "figure8", q0[i], 5.0, rate=200.0)
+        np.testing.assert_allclose(batch.q[:, i], single.q, rtol=0, atol=1e-12)
+
+
+def test_step_advances_alpha_with_the_held_rate_over_irregular_periods():
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    ref = tv.Reference.builtin("circle")
+    q = np.array([0.1, -0.1, 0.1, 0.0])
+    times = [0.0, 0.013, 0.02, 0.05]
+    tracker.step(times[0], q, ref.at(times[0]))
+    for t_prev, t in itertools.pairwise(times):
+        alpha_prev = tracker.alpha.copy()
+        _, alpha_dot = tracker.controls(t_prev, q, alpha_prev, ref.at(t_prev))
+        w = tracker.step(t, q, ref.at(t))
+        np.testing.assert_allclose(tracker.alpha, alpha_prev + alpha_dot * (t - t_prev))
+        np.testing.assert_allclose(w, tracker.controls(t, q, tracker.alpha, ref.at(t))[0])
+    with pytest.raises(tv.ParameterError, match="before"):
+        tracker.step(0.01, q, ref.at(0.01))
+
+
+def test_result_csv_round_trip(tmp_path):
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    res = tv.simulate(tracker, "line", [0.1, -0.1, 0.1, 0.0], 2.0, rate=1000.0)
+    path = tmp_path / "trajectory.csv"
+    res.to_csv(path)
+    table = np.genfromtxt(path, delimiter=",", names=True)
+    assert table.dtype.names[:7] == ("t", "x", "y", "theta", "steer", "v", "steer_rate")
+    np.testing.assert_array_equal(table["t"], res.t)
+    np.testing.assert_array_equal(table["steer_rate"], res.controls[:, 1])
+    np.testing.assert_array_equal(table["ref_theta"], res.reference.pose[:, 2])
+    np.testing.assert_array_equal(table["alpha_2"], res.alpha[:, 1])
+
+
+def test_actuator_limits_saturate_and_are_reported():
+    veh = tv.Unicycle(max_speed=0.5, max_turn_rate=2.0)
+    tracker = tv.Tracker.for_vehicle(veh, 0.2)
+    res = tv.simulate(tracker, "sideways", [0.3, -0.3, 0.5], 5.0, rate=200.0)
+    assert np.abs(res.controls[:, 0]).max() <= 0.5 and np.abs(res.controls[:, 1]).max() <= 2.0
+    assert np.abs(res.commanded).max() > 2.0
+    assert res.metrics()["saturated_fraction"] > 0
+
+
+@pytest.mark.parametrize(("make", "match"), [
+    (lambda: tv.Tracker.for_vehicle("car", 0.0), "precision"),
+    (lambda: tv.Tracker.for_vehicle("car", -1.0), "precision"),
+    (lambda: tv.Tracker.for_vehicle("boat", 0.2), "unknown vehicle 'boat'"),
+    (lambda: tv.Tracker.for_vehicle("car", 0.2, chart="se2"), "unicycle"),
+    (lambda: tv.Tracker.for_vehicle("unicycle", 0.2, chart="polar"), "polar"),
+    (lambda: tv.Tracker.for_vehicle("unicycle", 0.2, steer_bound=0.3), "steer_bound"),
+    (lambda: tv.Tracker.for_vehicle("car", 0.2, heading_bound=2.0), "heading_bound"),
+    (lambda: tv.Tracker.for_vehicle("car", 0.2, wheelbase=0.0), "wheelbase"),
+    (lambda: tv.Unicycle(max_speed=-1.0), "max_speed|v"),
+    (lambda: tv.Reference.builtin("hover"), "hover"),
+    (lambda: tv.simulate(tv.Tracker.for_vehicle("car", 0.2), "line", [0, 0, 0, 1.6], 1.0),
+     "steer"),
+    (lambda: tv.simulate(tv.Tracker.for_vehicle("car", 0.2), "line", [0, 0, 2.0, 0.0], 1.0),
+     "theta - theta_r"),
+    (lambda: tv.simulate(tv.Tracker.for_vehicle("car", 0.2), "line", [0, 0, 0], 1.0),
+     "trailing dimension 4"),
+    (lambda: tv.simulate(tv.Tracker.for_vehicle("unicycle", 0.2), "line", [0, np.nan, 0], 1.0),
+     "nan"),
+    (lambda: tv.simulate(tv.Tracker.for_vehicle("unicycle", 0.2), "tour", [0, 0, 0], 100.0),
+     "past the reference's end"),
+    (lambda: tv.simulate(tv.Tracker.for_vehicle("unicycle", 0.2), "line", [0, 0, 0], 1.0,
+                         rate=0.0), "rate"),
+])
+def test_bad_input_raises_one_transverse_error_naming_the_value(make, match):
+    with pytest.raises(tv.TransverseError, match=match):
+        make()
+
+
+def test_the_global_unicycle_trackers_accept_any_heading_but_the_local_chart_does_not():
+    ref = tv.Reference.builtin("line")
+    q0 = [0.0, 0.0, 3.0]  # facing backwards
+    for chart in ("se2", "global"):
+        res = tv.simulate(tv.Tracker.for_vehicle("unicycle", 0.2, chart=chart), ref, q0, 15.0)
+        assert res.errors.position[res.t >= 10].max() <= 0.2
+    with pytest.raises(tv.DomainError, match="local chart"):
+        tv.simulate(tv.Tracker.for_vehicle("unicycle", 0.2, chart="local"), ref, q0, 15.0)
