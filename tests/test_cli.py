@@ -1,40 +1,360 @@
-"""The installed command: help, version, demo output, and bad input (exit 2, one line)."""
+"""The installed command, run as a subprocess: demo, track, help, version and bad input.
 
-import re
+Runs are short (a few seconds of simulated time); the full demo runs once per module.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
 
 import transverse as tv
 
 CMD = [sys.executable, "-m", "transverse.cli"]
+OUTPUTS = {"trajectory.csv", "metrics.json", "tracking.png"}
+# Header of trajectory.csv before the alpha_* columns (design.md, "Files").
+HEADERS = {
+    "unicycle": ["t", "x", "y", "theta", "v", "omega"],
+    "car": ["t", "x", "y", "theta", "steer", "v", "steer_rate"],
+}
+POSE_COLUMNS = ["track_x", "track_y", "track_theta", "ref_x", "ref_y", "ref_theta"]
 
 
-def run(*args):
-    return subprocess.run([*CMD, *args], capture_output=True, text=True, timeout=300)
+def run(*args, cwd=None):
+    return subprocess.run([*CMD, *map(str, args)], capture_output=True, text=True,
+                          timeout=300, cwd=cwd)
 
 
-def test_help_and_version():
-    out = run("--help")
-    assert out.returncode == 0 and "demo" in out.stdout
-    out = run("--version")
-    assert out.returncode == 0 and tv.__version__ in out.stdout
+def read_trajectory(path: Path) -> dict[str, np.ndarray]:
+    """trajectory.csv as {column: values}, checking it is a finite numeric table."""
+    header = path.read_text().splitlines()[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    assert data.shape[1] == len(header)
+    assert np.all(np.isfinite(data))
+    return dict(zip(header, data.T, strict=True))
 
 
-def test_demo_prints_a_decaying_error_inside_the_tube():
-    out = run("demo", "--duration", "4")
+def check_header(columns, vehicle: str) -> None:
+    names = list(columns)
+    fixed = HEADERS[vehicle] + POSE_COLUMNS
+    assert names[:len(fixed)] == fixed
+    alphas = names[len(fixed):]
+    assert alphas and alphas == [f"alpha_{i + 1}" for i in range(len(alphas))]
+
+
+def position_errors(traj) -> np.ndarray:
+    return np.hypot(traj["track_x"] - traj["ref_x"], traj["track_y"] - traj["ref_y"])
+
+
+def wrap(angle):
+    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi
+
+
+def check_metrics_match_csv(metrics: dict, traj: dict) -> None:
+    """The after-transient figures of metrics.json are those of the rows in the CSV."""
+    t = traj["t"]
+    after = t >= t[0] + metrics["transient_time"] - 1e-12
+    err = position_errors(traj)
+    head = wrap(traj["track_theta"] - traj["ref_theta"])
+    assert metrics["max_position_error"] == pytest.approx(err[after].max(), rel=1e-9)
+    assert metrics["rms_position_error"] == pytest.approx(
+        np.sqrt(np.mean(err[after] ** 2)), rel=1e-9)
+    assert metrics["max_heading_error"] == pytest.approx(np.abs(head[after]).max(), rel=1e-9)
+    assert metrics["duration"] == pytest.approx(t[-1] - t[0])
+    assert metrics["holds"] == bool(np.all(err[after] <= metrics["precision"]))
+    if metrics["settling_time"] is not None and metrics["settling_time"] > 0:
+        # Settling time: the error is above the precision on the row just before it.
+        assert err[~after][-1] > metrics["precision"]
+
+
+def output_files(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.rglob("*") if p.is_file()) if folder.exists() else []
+
+
+# --- help and version -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("command", [[], ["demo"], ["track"]])
+def test_help(command):
+    out = run(*command, "--help")
     assert out.returncode == 0, out.stderr
-    rows = [line.split() for line in out.stdout.splitlines() if re.match(r"\s*\d+\.\d\s", line)]
-    assert len(rows) == 5
-    error = [float(r[2]) for r in rows]
-    state = [float(r[1]) for r in rows]
-    tube = float(re.search(r"<= ([0-9.]+)", out.stdout).group(1))
-    # Prop. 3: x~ decays exponentially (K = -I), so |x| ends within the tube plus x~.
-    assert error[-1] < 0.1 * error[0]
-    assert state[-1] <= tube + error[-1] + 1e-9
+    assert out.stdout.startswith("usage: transverse")
+    if not command:
+        assert "demo" in out.stdout and "track" in out.stdout
+    else:
+        assert "--out" in out.stdout
 
 
-def test_bad_input_is_one_line_and_exit_2():
-    out = run("demo", "--eps", "-1")
-    assert out.returncode == 2
-    assert out.stderr.strip().count("\n") == 0 and "--eps" in out.stderr
+def test_version():
+    out = run("--version")
+    assert out.returncode == 0
+    assert out.stdout.strip() == f"transverse {tv.__version__}"
+
+
+# --- demo -------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    """`transverse demo` with its default arguments, run once in an empty folder."""
+    cwd = tmp_path_factory.mktemp("demo")
+    out = run("demo", cwd=cwd)
+    return out, cwd / "transverse-demo"
+
+
+def test_demo_exits_0_and_prints_a_summary_of_both_vehicles(demo):
+    out, _ = demo
+    assert out.returncode == 0, out.stderr
+    rows = {line.split()[0]: line.split() for line in out.stdout.splitlines()
+            if line.split() and line.split()[0] in {"unicycle", "car"}}
+    assert set(rows) == {"unicycle", "car"}
+    for row in rows.values():
+        assert row[-2] == "yes"  # the precision holds after the transient
+
+
+@pytest.mark.parametrize("vehicle", ["unicycle", "car"])
+def test_demo_writes_files_that_meet_the_precision(demo, vehicle):
+    out, folder = demo
+    assert out.returncode == 0, out.stderr
+    folder = folder / vehicle
+    assert {p.name for p in folder.iterdir()} == OUTPUTS | {"tracking.gif"}
+
+    traj = read_trajectory(folder / "trajectory.csv")
+    check_header(traj, vehicle)
+    t = traj["t"]
+    assert np.all(np.diff(t) > 0)
+    assert np.allclose(np.diff(t), 1e-3)  # the default 1000 Hz sampled-data loop
+
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert metrics["precision"] == 0.2 and metrics["eps"] > 0
+    assert metrics["holds"] is True
+    assert metrics["max_position_error"] <= metrics["precision"]
+    assert metrics["rate"] == 1000
+    assert metrics["duration"] == pytest.approx(tv.Reference.builtin("tour").duration)
+    assert metrics["vehicle"]["type"] == vehicle
+    if vehicle == "car":
+        assert metrics["vehicle"]["wheelbase"] > 0
+    check_metrics_match_csv(metrics, traj)
+
+    with Image.open(folder / "tracking.png") as png:
+        png.verify()
+    with Image.open(folder / "tracking.gif") as gif:
+        assert gif.format == "GIF" and gif.n_frames > 1
+
+
+# --- track ------------------------------------------------------------------------------
+
+
+def test_track_unicycle_sideways(tmp_path):
+    out = run("track", "--vehicle", "unicycle", "--reference", "sideways", "--duration", 6,
+              "--rate", 200, "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert "unicycle" in out.stdout
+    assert {p.name for p in tmp_path.iterdir()} == OUTPUTS
+    traj = read_trajectory(tmp_path / "trajectory.csv")
+    check_header(traj, "unicycle")
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    check_metrics_match_csv(metrics, traj)
+    assert metrics["holds"] and metrics["vehicle"]["type"] == "unicycle"
+    assert "wheelbase" not in metrics["vehicle"]
+
+    t, x, y, th = traj["t"], traj["x"], traj["y"], traj["theta"]
+    assert np.allclose(np.diff(t), 1 / 200) and t[-1] == pytest.approx(6.0)
+    # Default start: off the reference pose (0, 0, 0) by (-0.4, 0.3) m and 0.4 rad.
+    assert [x[0], y[0], th[0]] == pytest.approx([-0.4, 0.3, 0.4])
+    # The reference slides along +y at 0.3 m/s with heading 0.
+    assert np.allclose(traj["ref_y"], 0.3 * t) and np.allclose(traj["ref_x"], 0.0)
+    # A unicycle tracks its own pose.
+    assert np.array_equal(traj["track_x"], x) and np.array_equal(traj["track_theta"], th)
+    # Each row's controls are held until the next row: the unicycle drives an exact arc.
+    v, w, dt = traj["v"][:-1], traj["omega"][:-1], np.diff(t)
+    assert np.allclose(np.diff(th), w * dt, atol=1e-9)
+    chord = v * dt * np.sinc(w * dt / (2 * np.pi))  # = 2 v sin(w dt / 2) / w
+    mid = th[:-1] + w * dt / 2
+    assert np.allclose(np.diff(x), chord * np.cos(mid), atol=1e-8)
+    assert np.allclose(np.diff(y), chord * np.sin(mid), atol=1e-8)
+
+
+@pytest.mark.parametrize("rate", [None, 1000])
+def test_track_car_circle(tmp_path, rate):
+    extra = [] if rate is None else ["--rate", rate]
+    out = run("track", "--vehicle", "car", "--reference", "circle", "--duration", 6,
+              "--wheelbase", 0.4, *extra, "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert {p.name for p in tmp_path.iterdir()} == OUTPUTS
+    traj = read_trajectory(tmp_path / "trajectory.csv")
+    check_header(traj, "car")
+    assert np.all(np.diff(traj["t"]) > 0) and traj["t"][-1] == pytest.approx(6.0)
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    check_metrics_match_csv(metrics, traj)
+    assert metrics["holds"] and metrics["max_position_error"] <= 0.2
+    assert metrics["vehicle"]["type"] == "car" and metrics["vehicle"]["wheelbase"] == 0.4
+    assert metrics["rate"] == rate
+    assert metrics["max_abs_v"] == pytest.approx(np.abs(traj["v"]).max())
+    assert np.all(np.abs(traj["steer"]) < np.pi / 2)
+    # The reference is the circle of radius 2 about (0, 2).
+    assert np.allclose(np.hypot(traj["ref_x"], traj["ref_y"] - 2.0), 2.0)
+
+
+def test_track_reference_file_follows_the_file(tmp_path):
+    circle = tv.Reference.builtin("circle")
+    times = np.linspace(0.0, 5.0, 51)
+    ref_csv = tmp_path / "circle.csv"
+    circle.to_csv(ref_csv, times)
+    out_dir = tmp_path / "out"
+    out = run("track", "--vehicle", "unicycle", "--reference-file", ref_csv, "--rate", 200,
+              "--out", out_dir)
+    assert out.returncode == 0, out.stderr
+    traj = read_trajectory(out_dir / "trajectory.csv")
+    # Without --duration the run covers the file's time span.
+    assert traj["t"][0] == 0.0 and traj["t"][-1] == pytest.approx(5.0)
+    expected = circle.pose(traj["t"])
+    assert np.allclose(traj["ref_x"], expected[:, 0], atol=1e-6)
+    assert np.allclose(traj["ref_y"], expected[:, 1], atol=1e-6)
+    assert np.allclose(traj["ref_theta"], expected[:, 2], atol=1e-6)
+    check_metrics_match_csv(json.loads((out_dir / "metrics.json").read_text()), traj)
+
+
+@pytest.mark.parametrize(("vehicle", "initial"),
+                         [("unicycle", [0.5, -0.3, 0.2]), ("car", [-0.2, 0.1, 0.3, 0.25])])
+def test_track_initial_is_the_first_row(tmp_path, vehicle, initial):
+    # The car's value starts with a minus: still a value of --initial, not an option.
+    out = run("track", "--vehicle", vehicle, "--reference", "line", "--duration", 1,
+              "--rate", 1000, "--initial", ",".join(map(str, initial)), "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    traj = read_trajectory(tmp_path / "trajectory.csv")
+    config = HEADERS[vehicle][1:1 + len(initial)]
+    assert [traj[c][0] for c in config] == initial
+
+
+def test_track_animate_writes_a_gif(tmp_path):
+    out = run("track", "--vehicle", "unicycle", "--reference", "spin", "--duration", 2,
+              "--rate", 200, "--animate", "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert {p.name for p in tmp_path.iterdir()} == OUTPUTS | {"tracking.gif"}
+    with Image.open(tmp_path / "tracking.gif") as gif:
+        assert gif.format == "GIF" and gif.n_frames > 1
+
+
+# --- bad input: exit 2, one line on stderr, no output -----------------------------------
+
+GOOD_ROWS = [f"{t:g},{0.5 * t:g},0,0" for t in range(6)]
+
+
+def reference_csv(header="t,x,y,theta", rows=GOOD_ROWS) -> str:
+    return "\n".join([header, *rows]) + "\n"
+
+
+BAD_FILES = {
+    "unsorted": (reference_csv(rows=[GOOD_ROWS[i] for i in (0, 2, 1, 3, 4, 5)]),
+                 "increasing"),
+    "repeated": (reference_csv(rows=[*GOOD_ROWS[:3], GOOD_ROWS[2], *GOOD_ROWS[3:]]),
+                 "increasing"),
+    "missing-column": (reference_csv("t,x,y", [r.rsplit(",", 1)[0] for r in GOOD_ROWS]),
+                       "theta"),
+    "nan": (reference_csv(rows=[*GOOD_ROWS[:2], "2,nan,0,0", *GOOD_ROWS[3:]]), "finite"),
+    "text": (reference_csv(rows=[*GOOD_ROWS[:2], "2,two,0,0", *GOOD_ROWS[3:]]),
+             "not a number"),
+}
+
+UNICYCLE = ["--vehicle", "unicycle", "--duration", 2, "--rate", 200]
+CAR = ["--vehicle", "car", "--duration", 2, "--rate", 1000]
+BAD_TRACK = {
+    "unknown vehicle": (["--vehicle", "boat", "--reference", "circle"], "boat"),
+    "unknown reference": ([*UNICYCLE, "--reference", "nowhere"], "nowhere"),
+    "two references": ([*UNICYCLE, "--reference", "circle", "--reference-file", "r.csv"],
+                       "not allowed"),
+    "no reference": (UNICYCLE, "required"),
+    "zero precision": ([*UNICYCLE, "--reference", "circle", "--precision", 0], "--precision"),
+    "negative precision": ([*UNICYCLE, "--reference", "circle", "--precision", -1],
+                           "--precision"),
+    "negative duration": (["--vehicle", "unicycle", "--reference", "circle",
+                           "--duration", -5], "--duration"),
+    "zero rate": (["--vehicle", "unicycle", "--reference", "circle", "--duration", 2,
+                   "--rate", 0], "--rate"),
+    "missing file": ([*UNICYCLE, "--reference-file", "absent.csv"], "not found"),
+    "3 values for a car": ([*CAR, "--reference", "circle", "--initial", "0,0,0"],
+                           "4 values"),
+    "initial not numbers": ([*UNICYCLE, "--reference", "circle", "--initial", "a,b,c"],
+                            "--initial"),
+    "steer at the limit": ([*CAR, "--reference", "circle", "--initial", "0,0,0,1.6"],
+                           "steer"),
+    "wheelbase for a unicycle": ([*UNICYCLE, "--reference", "circle", "--wheelbase", 0.5],
+                                 "--wheelbase"),
+    "zero wheelbase": ([*CAR, "--reference", "circle", "--wheelbase", 0], "--wheelbase"),
+    "se2 chart for a car": ([*CAR, "--reference", "circle", "--chart", "se2"], "se2"),
+    "heading bound too large": ([*UNICYCLE, "--reference", "circle", "--heading-bound", 2],
+                                "heading_bound"),
+    **{f"reference file {name}": ([*UNICYCLE, "--reference-file", f"{name}.csv"], word)
+       for name, (_, word) in BAD_FILES.items()},
+}
+
+
+def check_refused(out, word: str, out_dir: Path) -> None:
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    lines = out.stderr.splitlines()
+    assert len(lines) == 1, out.stderr
+    assert lines[0].startswith("transverse ") and ": error: " in lines[0]
+    assert word in lines[0]
     assert "Traceback" not in out.stderr
+    assert output_files(out_dir) == []
+
+
+@pytest.fixture(scope="module")
+def refused(tmp_path_factory):
+    """Every BAD_TRACK case run once, a few at a time: {case: (process, its --out)}."""
+    cwd = tmp_path_factory.mktemp("bad")
+    for name, (text, _) in BAD_FILES.items():
+        (cwd / f"{name}.csv").write_text(text)
+    (cwd / "r.csv").write_text(reference_csv())
+    outs = {case: cwd / f"out-{i}" for i, case in enumerate(BAD_TRACK)}
+
+    def attempt(case):
+        return run("track", *BAD_TRACK[case][0], "--out", outs[case], cwd=cwd)
+
+    with ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
+        done = dict(zip(BAD_TRACK, pool.map(attempt, BAD_TRACK), strict=True))
+    return {case: (done[case], outs[case]) for case in BAD_TRACK}
+
+
+@pytest.mark.parametrize("case", BAD_TRACK)
+def test_track_refuses_bad_input(refused, case):
+    out, out_dir = refused[case]
+    check_refused(out, BAD_TRACK[case][1], out_dir)
+
+
+def test_the_good_reference_file_of_the_bad_input_tests_is_accepted(tmp_path):
+    # So each bad file above is refused for its one defect.
+    (tmp_path / "r.csv").write_text(reference_csv())
+    out = run("track", *UNICYCLE, "--reference-file", "r.csv", "--out", "out", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert {p.name for p in (tmp_path / "out").iterdir()} == OUTPUTS
+
+
+@pytest.mark.parametrize("command", [["track", *UNICYCLE, "--reference", "circle"],
+                                     ["demo", "--no-animation"]])
+def test_an_output_folder_that_is_a_file_is_refused_before_running(tmp_path, command):
+    blocker = tmp_path / "taken"
+    blocker.write_text("not a folder\n")
+    out = run(*command, "--out", blocker)
+    check_refused(out, "not a folder", tmp_path / "nothing")
+    assert blocker.read_text() == "not a folder\n"
+    assert output_files(tmp_path) == [blocker]
+
+
+@pytest.mark.parametrize(("args", "word"), [(["--precision", 0], "--precision"),
+                                            (["--rate", -1], "--rate"),
+                                            (["--precision", math.nan], "--precision")])
+def test_demo_refuses_bad_input(tmp_path, args, word):
+    out_dir = tmp_path / "out"
+    out = run("demo", *args, "--out", out_dir)
+    check_refused(out, word, out_dir)

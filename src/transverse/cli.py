@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -77,7 +78,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input, with one line on stderr)."""
     parser = _parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_attach_negative_lists(sys.argv[1:] if argv is None else argv))
     if args.command is None:
         parser.print_help()
         return 0
@@ -92,12 +93,40 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+# Options whose value is a comma-separated list of numbers, which may start with a minus.
+_NUMBER_LIST_OPTIONS = ("--initial",)
+_NEGATIVE_LIST = re.compile(r"-\.?\d")
+
+
+def _attach_negative_lists(argv: list[str]) -> list[str]:
+    """Rewrite ``--initial -1,0,0`` as ``--initial=-1,0,0``.
+
+    argparse takes a value starting with '-' for an option unless it is a single number, so
+    without this a configuration starting with a negative x would be refused.
+    """
+    out = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        if (arg in _NUMBER_LIST_OPTIONS and i + 1 < len(argv)
+                and _NEGATIVE_LIST.match(argv[i + 1])):
+            out.append(f"{arg}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(arg)
+            i += 1
+    return out
+
+
 def _demo(args) -> int:
     from ._validate import positive
-    from .demo import run_demo
+    from .demo import DEMO_VEHICLES, run_demo
+    from .report import check_output_folder
 
     precision = positive(args.precision, "--precision")
     rate = positive(args.rate, "--rate")
+    for kind in DEMO_VEHICLES:  # before the runs, so a bad --out fails at once
+        check_output_folder(Path(args.out) / kind)
     _, table = run_demo(args.out, precision=precision, rate=rate,
                         animate=not args.no_animation, progress=True)
     print(table)
@@ -108,10 +137,11 @@ def _demo(args) -> int:
 def _track(args) -> int:
     from ._validate import positive
     from .references import Reference
-    from .report import default_initial, summary_table, write_run
+    from .report import check_output_folder, default_initial, summary_table, write_run
     from .simulate import simulate
     from .tracking import Tracker
 
+    check_output_folder(args.out)  # before the run, so a bad --out fails at once
     params = {}
     if args.wheelbase is not None:
         if args.vehicle != "car":

@@ -13,9 +13,32 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from .errors import InputFileError
 from .simulate import Result
 
-__all__ = ["default_initial", "summary_table", "write_run"]
+__all__ = ["check_output_folder", "default_initial", "summary_table", "write_run"]
+
+
+def check_output_folder(directory) -> Path:
+    """Check that ``directory`` is, or can be created as, a writable folder; return it.
+
+    Nothing is created, so a run that fails later leaves nothing behind.
+
+    Raises
+    ------
+    InputFileError
+        If the path, or its nearest existing parent, is not a folder or is not writable.
+    """
+    directory = Path(directory)
+    existing = directory
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        where = "" if existing == directory else f": {existing}"
+        raise InputFileError(f"output folder {directory}{where} exists and is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputFileError(f"output folder {directory}: {existing} is not writable")
+    return directory
 
 
 def default_initial(vehicle, ref_pose, offset=(-0.4, 0.3, 0.4)):
@@ -40,10 +63,19 @@ def write_run(result: Result, directory, *, animate: bool = False, name: str = "
     """Write ``trajectory.csv``, ``metrics.json``, ``NAME.png`` (and ``NAME.gif``).
 
     Returns the paths written. Existing files of the same names are replaced.
+
+    Raises
+    ------
+    InputFileError
+        If the folder cannot be created or written to.
     """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".transverse-", dir=directory))
+    directory = check_output_folder(directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".transverse-", dir=directory))
+    except OSError as exc:
+        raise InputFileError(f"cannot write to output folder {directory}: "
+                             f"{exc.strerror or exc}") from None
     try:
         result.to_csv(tmp / "trajectory.csv")
         (tmp / "metrics.json").write_text(
@@ -64,7 +96,8 @@ def write_run(result: Result, directory, *, animate: bool = False, name: str = "
 
 def summary_table(rows: Sequence[tuple[str, Result]]) -> str:
     """One line per run: precision, eps, settling, errors after the transient, effort."""
-    head = (f"{'run':<22} {'prec':>5} {'eps':>7} {'settle':>7} {'max err':>8} {'rms err':>8} "
+    width = max([22, *(len(label) for label, _ in rows)])
+    head = (f"{'run':<{width}} {'prec':>5} {'eps':>7} {'settle':>7} {'max err':>8} {'rms err':>8} "
             f"{'max head':>8} {'max|u1|':>8} {'max|u2|':>8} {'holds':>5} {'wall':>6}")
     lines = [head, "-" * len(head)]
     for label, res in rows:
@@ -72,7 +105,7 @@ def summary_table(rows: Sequence[tuple[str, Result]]) -> str:
         c1, c2 = res.vehicle.control_names
         settle = "never" if m["settling_time"] is None else f"{m['settling_time']:.2f}"
         lines.append(
-            f"{label:<22} {m['precision']:5.2f} {m['eps']:7.4f} {settle:>7} "
+            f"{label:<{width}} {m['precision']:5.2f} {m['eps']:7.4f} {settle:>7} "
             f"{m['max_position_error']:8.4f} {m['rms_position_error']:8.4f} "
             f"{m['max_heading_error']:8.3f} {m[f'max_abs_{c1}']:8.2f} {m[f'max_abs_{c2}']:8.2f} "
             f"{'yes' if m['holds'] else 'NO':>5} {m['wall_time']:6.2f}")

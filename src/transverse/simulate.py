@@ -29,7 +29,7 @@ from .tracking import Tracker, reference_arrays
 
 __all__ = ["Result", "TrackingErrors", "simulate"]
 
-OUTPUT_RATE = 100.0  # Hz, rows of a continuous run's output
+OUTPUT_RATE = 1000.0  # Hz, rows of a continuous run's output (chords for the constraint check)
 
 
 @dataclass(frozen=True)
