@@ -96,7 +96,7 @@ def solve_chain_components(value: list, jac: list, rhs: list) -> list:
         det = M[0][0] * M[1][1] - M[0][1] * M[1][0]
         ad = [(M[1][1] * b[0] - M[0][1] * b[1]) / det, (M[0][0] * b[1] - M[1][0] * b[0]) / det]
     else:
-        Ma = comp.join([comp.join(row) for row in M])
+        Ma = np.stack(np.broadcast_arrays(*(comp.join(row) for row in M)), axis=-2)
         ad = list(comp.split(np.linalg.solve(Ma, comp.join(b)[..., None])[..., 0]))
     u1 = rhs[0] + sum(jac[0][c] * ad[c] for c in range(k))
     u2 = rhs[1] + sum(jac[1][c] * ad[c] for c in range(k))
