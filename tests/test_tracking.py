@@ -102,11 +102,27 @@ def test_chart_law_gives_z_equals_expm_Kt_in_the_world_frame(kind, chart, ref_na
     ref = tv.Reference.builtin(ref_name)
     res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.2), 3.0,
                       rtol=1e-11, atol=1e-12)
-    x = tracker.chart.phi(tracker.vehicle.relative(res.q, res.reference.pose))
-    z = tracker.law.z(x, res.alpha)
+    z = tracker.z(res.t, res.q, res.alpha, res.reference.pose)
     predicted = np.stack([expm(tracker.law.K * (t - res.t[0])) @ z[0] for t in res.t])
     assert np.abs(z[-1]).max() < 0.1 * np.abs(z[0]).max()  # it did decay
     np.testing.assert_allclose(z, predicted, atol=1e-6 * np.abs(z[0]).max())
+
+
+@pytest.mark.parametrize("kind", ["unicycle", "car"])
+def test_the_funnel_keeps_z_equals_expm_Kt_while_the_tube_shrinks(kind):
+    """A start far outside the tube: the first tube fits the error and shrinks; the law
+    compensates df/dt, so z' = K z still holds exactly and the precision is met after it."""
+    tracker = tv.Tracker.for_vehicle(kind, 0.1, chart="local")
+    ref = tv.Reference.builtin("sideways")
+    res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.4), 3.0,
+                      rtol=1e-11, atol=1e-12)
+    assert tracker.funnel is not None
+    scale0, _ = tracker.dilation(0.0)
+    assert scale0[0] > 2 * tracker.f._scale[0]  # the first tube is wider
+    z = tracker.z(res.t, res.q, res.alpha, res.reference.pose)
+    predicted = np.stack([expm(tracker.law.K * (t - res.t[0])) @ z[0] for t in res.t])
+    np.testing.assert_allclose(z, predicted, atol=1e-6 * np.abs(z[0]).max())
+    np.testing.assert_allclose(tracker.dilation(1e3)[0], tracker.f._scale, rtol=1e-12)
 
 
 @pytest.mark.parametrize("ref_name", ["sideways", "spin", "figure8", "still"])
@@ -116,7 +132,7 @@ def test_se2_law_gives_exponential_z_in_the_world_frame(ref_name):
     ref = tv.Reference.builtin(ref_name)
     q0 = start_near(ref, tracker.vehicle, 0.0) + np.array([0.4, -0.3, 2.5])  # heading off 2.5
     res = tv.simulate(tracker, ref, q0, 3.0, rtol=1e-11, atol=1e-12)
-    (zx, zy, zth), _, _ = tracker.z(res.q, res.alpha, res.reference.pose)
+    zx, zy, zth = np.moveaxis(tracker.z(res.t, res.q, res.alpha, res.reference.pose), -1, 0)
     decay = np.exp(-1.5 * (res.t - res.t[0]))
     np.testing.assert_allclose(zx, zx[0] * decay, atol=1e-7)
     np.testing.assert_allclose(zy, zy[0] * decay, atol=1e-7)

@@ -254,6 +254,7 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
     ref0 = reference.at(start)
     pose0, _ = reference_arrays(ref0)
     tracker.check_initial(q0, pose0)
+    tracker.start(start, q0, pose0)
     alpha0 = (tracker.initial_alpha(q0, pose0) if alpha0 is None
               else np.broadcast_to(as_batch(alpha0, tracker.n_angles, "alpha0"),
                                    (*q0.shape[:-1], tracker.n_angles)).copy())
@@ -297,7 +298,7 @@ def _run(tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_
         ref = reference.at(t)
         pose, twist = reference_arrays(ref)
         shape = (len(t), *[1] * (q.ndim - 2))
-        commanded, _ = tracker._controls(q, alpha, pose.reshape(*shape, 3),
+        commanded, _ = tracker._controls(t.reshape(shape), q, alpha, pose.reshape(*shape, 3),
                                          twist.reshape(*shape, 3))
         controls = veh.saturate(commanded)
     else:
@@ -326,7 +327,7 @@ def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, pro
         yb = y.reshape(*batch, d + k)
         q, alpha = yb[..., :d], yb[..., d:]
         pose, twist = reference_arrays(reference.at(t))
-        w, alpha_dot = tracker._controls(q, alpha, pose, twist)
+        w, alpha_dot = tracker._controls(t, q, alpha, pose, twist)
         if progress:
             bar.update(max(0.0, round(t - start, 3) - bar.n))
         return np.concatenate([veh.rhs(q, veh.saturate(w)),
@@ -358,7 +359,7 @@ def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep,
     with tqdm(total=steps, unit="step", delay=1.0, disable=not progress, leave=False) as bar:
         for i in range(steps + 1):
             # Tracker.step, inlined: the angles advance with the held rate.
-            commanded, alpha_dot = tracker._controls(q, alpha, pose[i], twist[i])
+            commanded, alpha_dot = tracker._controls(t[i], q, alpha, pose[i], twist[i])
             w = veh.saturate(commanded)
             Q[i], A[i], W[i], Wc[i] = q, alpha, w, commanded
             if i == steps:

@@ -107,7 +107,7 @@ class Tracker:
     def for_vehicle(cls, vehicle: str | Vehicle = "unicycle", precision: float = 0.2, *,
                     chart: str | None = None, gain: float = 1.0, tube_fraction: float = 0.9,
                     heading_bound: float = np.pi / 4, steer_bound: float | None = None,
-                    **vehicle_params) -> Tracker:
+                    funnel_rate: float | None = 0.5, **vehicle_params) -> Tracker:
         """The tracker for a vehicle, given the precision wanted.
 
         Parameters
@@ -129,6 +129,11 @@ class Tracker:
             dilation eta of the transverse function.
         steer_bound : float, optional
             Car only: the largest steering angle in the tube (default pi/4).
+        funnel_rate : float or None
+            Chart trackers: the first tube is sized to the initial error and shrinks to
+            the precision at this rate (1/s), which keeps the transient's controls near
+            those of the steady state; None for a fixed tube (see
+            :meth:`ChartTracker.start`).
         """
         if isinstance(vehicle, str):
             vehicle = make_vehicle(vehicle, **vehicle_params)
@@ -148,7 +153,7 @@ class Tracker:
                               heading_bound=heading_bound)
         return ChartTracker(vehicle, vehicle.chart(chart), precision, gain=gain,
                             tube_fraction=tube_fraction, heading_bound=heading_bound,
-                            steer_bound=steer_bound)
+                            steer_bound=steer_bound, funnel_rate=funnel_rate)
 
     # --- the control law -----------------------------------------------------------------
     def controls(self, t, q, alpha, ref) -> tuple[np.ndarray, np.ndarray]:
@@ -162,9 +167,9 @@ class Tracker:
         alpha = as_batch(alpha, self.n_angles, "alpha")
         check_finite(np.asarray(t, dtype=float), "time t")
         pose, twist = reference_arrays(ref)
-        return self._controls(q, alpha, pose, twist)
+        return self._controls(np.asarray(t, dtype=float), q, alpha, pose, twist)
 
-    def _controls(self, q, alpha, pose, twist):
+    def _controls(self, t, q, alpha, pose, twist):
         raise NotImplementedError
 
     def step(self, t: float, q, ref) -> np.ndarray:
@@ -177,6 +182,7 @@ class Tracker:
         q = as_batch(q, self.vehicle.dim, "configuration q")
         pose, twist = reference_arrays(ref)
         if self.alpha is None:
+            self.start(float(t), q, pose)
             self.alpha = self.initial_alpha(q, pose)
         elif self._last_t is not None:
             dt = float(t) - self._last_t
@@ -187,7 +193,7 @@ class Tracker:
         if self.alpha.shape[:-1] != q.shape[:-1]:
             raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
                              f"{self.alpha.shape[:-1]}; call reset() between runs")
-        w, self._alpha_dot = self._controls(q, self.alpha, pose, twist)
+        w, self._alpha_dot = self._controls(float(t), q, self.alpha, pose, twist)
         self._last_t = float(t)
         return w
 
@@ -196,6 +202,9 @@ class Tracker:
         self.alpha = None if alpha is None else as_batch(alpha, self.n_angles, "alpha").copy()
         self._last_t = None
         self._alpha_dot = None
+
+    def start(self, t: float, q, ref_pose) -> None:
+        """Begin a run at time t from q: a tracker with a funnel sizes its first tube."""
 
     def initial_alpha(self, q, ref_pose) -> np.ndarray:
         """Angles that make the initial error small: the best of a grid on the torus."""
@@ -248,7 +257,7 @@ class ChartTracker(Tracker):
 
     def __init__(self, vehicle: Vehicle, chart: Chart, precision: float, *, gain: float = 1.0,
                  tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
-                 steer_bound: float | None = None) -> None:
+                 steer_bound: float | None = None, funnel_rate: float | None = 0.5) -> None:
         self.vehicle = vehicle
         self.chart = chart
         self.name = f"{vehicle.kind}-{chart.name}"
@@ -268,12 +277,75 @@ class ChartTracker(Tracker):
         self.law = ChainLaw(self.f, K=-self.gain)
         self.n_angles = self.f.n_angles
         self.tube = _chain_tube(self.f, chart, self.vehicle)
+        self.funnel_rate = None if funnel_rate is None else positive(funnel_rate, "funnel_rate")
+        self._unit = unit
+        self._limits = limits
+        self._exponents = _chain_exponents(chart.n)
+        self._log_target = np.log([self.eps, self.eps * self.eta])
+        self.funnel = None
         super().__init__()
 
-    def _controls(self, q, alpha, pose, twist):
+    def start(self, t, q, ref_pose):
+        """Size the first tube to the initial position error (the funnel, see Notes).
+
+        With ``funnel_rate`` lambda the dilations move log-linearly from those of a tube
+        of radius max(0.9 precision, e0), e0 the largest initial position error, to the
+        target ones: log a(t) = log a_inf + (log a_0 - log a_inf) e^{-lambda (t - t0)}, and
+        likewise b. The law compensates the known rate df/dt, so z' = K z still holds
+        exactly; the tube reaches the precision after ln(ln(a_0 / a_inf) / ln(1 /
+        tube_fraction)) / lambda seconds or so.
+        """
+        self.funnel = None
+        if self.funnel_rate is None:
+            return
+        e0, _ = self.errors(np.asarray(q, dtype=float), np.asarray(ref_pose, dtype=float))
+        radius = float(np.max(e0))
+        target = self.tube_fraction * self.precision
+        if radius <= target:
+            return
+        eps0, eta0 = _chain_dilation(self._unit.mu, self.chart.position, self._limits,
+                                     float(f"{radius:.3g}"))
+        start_log = np.log([eps0, eps0 * eta0])
+        self.funnel = (float(t), start_log - self._log_target)
+
+    def reset(self, alpha=None):
+        super().reset(alpha)
+        self.funnel = None
+
+    def dilation(self, t):
+        """Per-component scale of f at time t and its logarithmic rate, (n,) or (..., n)."""
+        p, q = self._exponents
+        if self.funnel is None:
+            return self.f._scale, None
+        t0, (dA, dB) = self.funnel
+        phi = np.exp(-self.funnel_rate * np.maximum(np.asarray(t, dtype=float) - t0, 0.0))
+        A = self._log_target[0] + dA * phi
+        B = self._log_target[1] + dB * phi
+        rate = -self.funnel_rate * phi
+        log_scale = np.multiply.outer(A, p) + np.multiply.outer(B, q)
+        return np.exp(log_scale), np.multiply.outer(rate * dA, p) + np.multiply.outer(
+            rate * dB, q)
+
+    def transverse_value(self, t, alpha):
+        """f_t(alpha) of the (possibly shrinking) tube at time t, (..., n)."""
+        scale, _ = self.dilation(t)
+        return self._unit.value(alpha) * scale
+
+    def _law(self, t, x, alpha, g0):
+        if self.funnel is None:
+            return self.law.components(x, alpha, g0)
+        scale, log_rate = self.dilation(t)
+        scale, log_rate = comp.split(scale), comp.split(log_rate)
+        value, jac = self._unit.components(alpha)
+        value = [v * c for v, c in zip(value, scale, strict=True)]
+        jac = [[d * c for d in row] for row, c in zip(jac, scale, strict=True)]
+        f_dot = [v * r for v, r in zip(value, log_rate, strict=True)]
+        return self.law.components_for(value, jac, x, g0, f_dot)
+
+    def _controls(self, t, q, alpha, pose, twist):
         q_rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
         x, N, g0 = self.chart.terms(q_rel, comp.split(twist))
-        u1, u2, *alpha_dot = self.law.components(x, comp.split(alpha), g0)
+        u1, u2, *alpha_dot = self._law(t, x, comp.split(alpha), g0)
         n11, n12, n21, n22 = N
         det = n11 * n22 - n12 * n21
         w = comp.join(((n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det))
@@ -281,7 +353,17 @@ class ChartTracker(Tracker):
 
     def _alpha_cost(self, q, pose, alpha):
         x = self.chart.phi(self.vehicle.relative(q, pose))
-        return np.sum((x - self.f.value(alpha)) ** 2, axis=-1)
+        t0 = self.funnel[0] if self.funnel else 0.0
+        return np.sum((x - self.transverse_value(t0, alpha)) ** 2, axis=-1)
+
+    def z(self, t, q, alpha, ref_pose) -> np.ndarray:
+        """z = e^{-A x1} (Phi(q_rel) - f_t(alpha)), in which Prop. 3 gives z' = K z."""
+        x = self.chart.phi(self.vehicle.relative(np.asarray(q, dtype=float),
+                                                 np.asarray(ref_pose, dtype=float)))
+        t = np.asarray(t, dtype=float).reshape(-1, *[1] * (x.ndim - 2)) if x.ndim > 1 else t
+        from .feedback.chain import apply_exp_shift
+
+        return apply_exp_shift(-x[..., 0], x - self.transverse_value(t, alpha))
 
     def check_initial(self, q, ref_pose):
         super().check_initial(q, ref_pose)
@@ -292,7 +374,8 @@ class ChartTracker(Tracker):
     def describe(self):
         return {"controller": "transverse", "law": "Prop. 3 (17)", "chart": self.chart.name,
                 "n": self.chart.n, "eps": self.eps, "eta": self.eta, "mu": list(self.f.mu),
-                "K": -self.gain, "tube_radius": self.tube.position_radius,
+                "K": -self.gain, "funnel_rate": self.funnel_rate,
+                "tube_radius": self.tube.position_radius,
                 "tube_heading_bound": self.tube.heading_bound,
                 **({"tube_steer_bound": self.tube.steer_bound} if self.tube.steer_bound
                    else {}),
@@ -332,8 +415,17 @@ class SE2Tracker(Tracker):
         self.tube = Tube(self.tube_fraction * self.precision, self.heading_bound)
         super().__init__()
 
-    def z(self, q, alpha, ref_pose):
-        """z = g~ f(alpha)^-1 as (z_x, z_y, z_theta) components, z_theta wrapped."""
+    def z(self, t, q, alpha, ref_pose) -> np.ndarray:
+        """z = g~ f(alpha)^-1 as (..., 3): (z_x, z_y, z_theta), z_theta wrapped.
+
+        The law gives z_p' = -k1 z_p and z_theta' = -k2 z_theta (t is unused: the function
+        does not move in time).
+        """
+        return comp.join(self._z_parts(np.asarray(q, dtype=float), np.asarray(alpha, dtype=float),
+                                       np.asarray(ref_pose, dtype=float))[0])
+
+    def _z_parts(self, q, alpha, ref_pose):
+        """z's components, with the robot's pose in the reference frame and f's parts."""
         x, y, th = comp.split(q)
         xr, yr, thr = comp.split(ref_pose)
         a = alpha[..., 0] if alpha.ndim > 1 else alpha[0]
@@ -346,8 +438,8 @@ class SE2Tracker(Tracker):
         zx, zy = px - (cr * fx - sr * fy), py - (sr * fx + cr * fy)
         return (zx, zy, comp.wrap_angle(rel)), (px, py, pth), (fth, dfx, dfy, dfth)
 
-    def _controls(self, q, alpha, pose, twist):
-        (zx, zy, zth), (px, py, pth), (fth, dfx, dfy, dfth) = self.z(q, alpha, pose)
+    def _controls(self, t, q, alpha, pose, twist):
+        (zx, zy, zth), (px, py, pth), (fth, dfx, dfy, dfth) = self._z_parts(q, alpha, pose)
         k = self.gain
         a_r, b_r, om_r = comp.split(twist)
         # xi_r + lambda(z), lambda = (-k1 z_p + k2 z_theta J z_p, -k2 z_theta)
@@ -367,8 +459,8 @@ class SE2Tracker(Tracker):
 
     def _alpha_cost(self, q, pose, alpha):
         shape = np.broadcast_shapes(q.shape[:-1], alpha.shape[:-1])
-        (zx, zy, zth), _, _ = self.z(np.broadcast_to(q, (*shape, 3)),
-                                     np.broadcast_to(alpha, (*shape, 1)), pose)
+        (zx, zy, zth), _, _ = self._z_parts(np.broadcast_to(q, (*shape, 3)),
+                                            np.broadcast_to(alpha, (*shape, 1)), pose)
         return zx**2 + zy**2 + zth**2
 
     def describe(self):
