@@ -17,6 +17,7 @@ Both give the vehicle's own controls; the chart or group lives inside the contro
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cache
 
@@ -281,7 +282,8 @@ class ChartTracker(Tracker):
         self._unit = unit
         self._limits = limits
         self._exponents = _chain_exponents(chart.n)
-        self._log_target = np.log([self.eps, self.eps * self.eta])
+        self._exponent_pairs = list(zip(*(e.tolist() for e in self._exponents), strict=True))
+        self._log_target = tuple(np.log([self.eps, self.eps * self.eta]).tolist())
         self.funnel = None
         super().__init__()
 
@@ -306,7 +308,7 @@ class ChartTracker(Tracker):
         eps0, eta0 = _chain_dilation(self._unit.mu, self.chart.position, self._limits,
                                      float(f"{radius:.3g}"))
         start_log = np.log([eps0, eps0 * eta0])
-        self.funnel = (float(t), start_log - self._log_target)
+        self.funnel = (float(t), tuple((start_log - self._log_target).tolist()))
 
     def reset(self, alpha=None):
         super().reset(alpha)
@@ -326,16 +328,30 @@ class ChartTracker(Tracker):
         return np.exp(log_scale), np.multiply.outer(rate * dA, p) + np.multiply.outer(
             rate * dB, q)
 
+    def _funnel_closed(self, t) -> bool:
+        """Whether the tube is the target one to rounding at time(s) t (then f is fixed)."""
+        t0, (dA, dB) = self.funnel
+        elapsed = (float(t) if np.ndim(t) == 0 else float(np.min(t))) - t0
+        return elapsed > 0 and math.exp(-self.funnel_rate * elapsed) * max(abs(dA), abs(dB)) < 1e-15
+
     def transverse_value(self, t, alpha):
         """f_t(alpha) of the (possibly shrinking) tube at time t, (..., n)."""
         scale, _ = self.dilation(t)
         return self._unit.value(alpha) * scale
 
     def _law(self, t, x, alpha, g0):
-        if self.funnel is None:
+        if self.funnel is None or self._funnel_closed(t):
             return self.law.components(x, alpha, g0)
-        scale, log_rate = self.dilation(t)
-        scale, log_rate = comp.split(scale), comp.split(log_rate)
+        if np.ndim(t) == 0:  # one time: plain floats, the hot path of a control step
+            t0, (dA, dB) = self.funnel
+            phi = math.exp(-self.funnel_rate * max(float(t) - t0, 0.0))
+            A, B = self._log_target[0] + dA * phi, self._log_target[1] + dB * phi
+            rA, rB = -self.funnel_rate * phi * dA, -self.funnel_rate * phi * dB
+            scale = [math.exp(pk * A + qk * B) for pk, qk in self._exponent_pairs]
+            log_rate = [pk * rA + qk * rB for pk, qk in self._exponent_pairs]
+        else:
+            scale, log_rate = self.dilation(t)
+            scale, log_rate = comp.split(scale), comp.split(log_rate)
         value, jac = self._unit.components(alpha)
         value = [v * c for v, c in zip(value, scale, strict=True)]
         jac = [[d * c for d in row] for row, c in zip(jac, scale, strict=True)]
