@@ -330,3 +330,20 @@ def test_the_global_unicycle_trackers_accept_any_heading_but_the_local_chart_doe
         assert res.errors.position[res.t >= 10].max() <= 0.2
     with pytest.raises(tv.DomainError, match="local chart"):
         tv.simulate(tv.Tracker.for_vehicle("unicycle", 0.2, chart="local"), ref, q0, 15.0)
+
+
+def test_leaving_the_chart_domain_mid_run_is_an_error_not_a_result():
+    # At 5 Hz the local chart's heading error passes pi/2, where tan stays finite and the
+    # law silently runs with the wrong sign; the run must say so.
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2, chart="local", funnel_rate=None)
+    with pytest.raises(tv.DomainError, match="local chart's domain"):
+        tv.simulate(tracker, "circle", [-1.0, 1.0, 1.3], 20.0, rate=5.0)
+
+
+def test_durations_respect_the_start_time_and_whole_periods():
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2)
+    ref = tv.Reference.builtin("tour")
+    res = tv.simulate(tracker, ref, [0.0, 0.0, 0.0], t0=30.0, rate=10.0)
+    assert res.t[0] == 30.0 and res.t[-1] == pytest.approx(ref.t0 + ref.duration)
+    res = tv.simulate(tracker, ref, [0.0, 0.0, 0.0], 10.06, rate=10.0)
+    assert res.t[-1] == pytest.approx(10.0)  # never past the duration asked

@@ -102,7 +102,9 @@ class Result:
         transient : float, optional
             Seconds after the start from which the after-transient figures are taken.
             Default: the settling time, the first time after which the position error stays
-            below the precision until the end (per robot; the latest for a batch).
+            below the precision until the end (per robot; the latest for a batch). With
+            that default ``holds`` says only that the error settled; pass ``transient`` to
+            ask whether the precision held from a time of your choosing.
 
         Notes
         -----
@@ -242,7 +244,8 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
         raise ParameterError(f"q0 must be (dim,) or (N, dim), got shape {q0.shape}")
     start = float(reference.t0 if t0 is None else t0)
     if duration is None:
-        duration = reference.duration if reference.duration is not None else 20.0
+        duration = (20.0 if reference.duration is None
+                    else reference.t0 + reference.duration - start)
     duration = positive(duration, "duration")
     if rate is not None:
         rate = positive(rate, "rate")
@@ -279,6 +282,13 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
                                                             strict=True))
         raise DomainError(f"the {veh.kind} left its model's domain at t = {t[bad]:.4g} s "
                           f"({where}); {_advice(rate)}")
+    pose_t = ref.pose.reshape(len(t), *[1] * (q.ndim - 2), 3)
+    outside = ~tracker.in_domain(q, pose_t).reshape(len(t), -1).all(axis=1)
+    if outside.any():
+        bad = int(np.argmax(outside))
+        raise DomainError(f"the {veh.kind} left the {tracker.name} chart's domain at "
+                          f"t = {t[bad]:.4g} s (a heading error of pi/2 or more); "
+                          f"{_advice(rate)}, or use a global tracker")
     shape = (len(t), *[1] * (q.ndim - 2), 3)
     pos_err, head_err = tracker.errors(q, ref.pose.reshape(shape))
     return Result(t=t, q=q, controls=controls, reference=ref, alpha=alpha,
@@ -344,7 +354,8 @@ def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, pro
 
 def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep, progress):
     veh = tracker.vehicle
-    steps = round(duration * rate)
+    # never past the duration asked (nor the reference's end): whole periods only
+    steps = int(np.floor(duration * rate + 1e-9))
     dt = 1.0 / rate
     t = start + np.arange(steps + 1) * dt
     pose, twist = reference_arrays(reference.at(t))

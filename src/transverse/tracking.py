@@ -160,9 +160,10 @@ class Tracker:
     def controls(self, t, q, alpha, ref) -> tuple[np.ndarray, np.ndarray]:
         """The vehicle's controls w (..., m) and the angle rates alpha_dot (..., n_angles).
 
-        Stateless. ``q`` (..., dim) is the vehicle's configuration in the world frame,
-        ``alpha`` (..., n_angles), ``ref`` the reference state at time t (see
-        :func:`reference_arrays`).
+        Stateless but for the run's funnel (set by :meth:`start`, which :meth:`step` and
+        :func:`simulate` call first). ``q`` (..., dim) is the vehicle's configuration in
+        the world frame, ``alpha`` (..., n_angles), ``ref`` the reference state at time t
+        (see :func:`reference_arrays`).
         """
         q = as_batch(q, self.vehicle.dim, "configuration q")
         alpha = as_batch(alpha, self.n_angles, "alpha")
@@ -182,10 +183,11 @@ class Tracker:
         """
         q = as_batch(q, self.vehicle.dim, "configuration q")
         pose, twist = reference_arrays(ref)
-        if self.alpha is None:
+        if self._last_t is None:
             self.start(float(t), q, pose)
-            self.alpha = self.initial_alpha(q, pose)
-        elif self._last_t is not None:
+            if self.alpha is None:
+                self.alpha = self.initial_alpha(q, pose)
+        else:
             dt = float(t) - self._last_t
             if dt < 0:
                 raise ParameterError(f"step time {t} is before the previous step's "
@@ -236,6 +238,11 @@ class Tracker:
     def check_initial(self, q, ref_pose) -> None:
         """Raise DomainError if q is outside the vehicle's or the chart's domain."""
         self.vehicle.check_domain(q)
+
+    def in_domain(self, q, ref_pose) -> np.ndarray:
+        """Boolean (...): whether the controller's coordinates are valid at q (always, for
+        a global tracker)."""
+        return np.ones(np.shape(q)[:-1], dtype=bool)
 
     def describe(self) -> dict:
         """Controller parameters, as recorded in ``metrics.json``."""
@@ -380,6 +387,10 @@ class ChartTracker(Tracker):
         from .feedback.chain import apply_exp_shift
 
         return apply_exp_shift(-x[..., 0], x - self.transverse_value(t, alpha))
+
+    def in_domain(self, q, ref_pose):
+        return self.chart.in_domain(self.vehicle.relative(np.asarray(q, dtype=float),
+                                                          np.asarray(ref_pose, dtype=float)))
 
     def check_initial(self, q, ref_pose):
         super().check_initial(q, ref_pose)
