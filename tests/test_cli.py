@@ -294,6 +294,10 @@ BAD_TRACK = {
     "se2 chart for a car": ([*CAR, "--reference", "circle", "--chart", "se2"], "se2"),
     "heading bound too large": ([*UNICYCLE, "--reference", "circle", "--heading-bound", 2],
                                 "heading_bound"),
+    "negative funnel rate": ([*CAR, "--reference", "circle", "--funnel-rate", -1],
+                             "--funnel-rate"),
+    "steer bound for a unicycle": ([*UNICYCLE, "--chart", "local", "--reference", "circle",
+                                    "--steer-bound", 0.3], "steer_bound"),
     **{f"reference file {name}": ([*UNICYCLE, "--reference-file", f"{name}.csv"], word)
        for name, (_, word) in BAD_FILES.items()},
 }

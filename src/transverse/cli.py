@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from pathlib import Path
@@ -70,6 +71,12 @@ def _parser() -> argparse.ArgumentParser:
     track.add_argument("--gain", type=float, default=1.0, help="error decay rate (default 1)")
     track.add_argument("--heading-bound", type=float, default=None, metavar="RAD",
                        help="largest heading error in the tube (default pi/4)")
+    track.add_argument("--steer-bound", type=float, default=None, metavar="RAD",
+                       help="car: largest steering angle in the tube (default pi/4)")
+    track.add_argument("--funnel-rate", type=float, default=0.5, metavar="PER_S",
+                       help="chart trackers: the first tube fits the initial error and "
+                            "shrinks to the precision at this rate; 0 for a fixed tube "
+                            "(default 0.5)")
     track.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
     track.add_argument("--animate", action="store_true", help="also write tracking.gif")
     return parser
@@ -90,6 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     except TransverseError as err:
         print(f"transverse {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader (head, less) went away: stop quietly, as a Unix tool does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     return 0
 
 
@@ -150,6 +161,11 @@ def _track(args) -> int:
     options = {}
     if args.heading_bound is not None:
         options["heading_bound"] = args.heading_bound
+    if args.steer_bound is not None:
+        options["steer_bound"] = args.steer_bound
+    if not args.funnel_rate >= 0:  # also refuses nan
+        raise ParameterError(f"--funnel-rate must be >= 0, got {args.funnel_rate}")
+    options["funnel_rate"] = args.funnel_rate or None
     tracker = Tracker.for_vehicle(args.vehicle, positive(args.precision, "--precision"),
                                   chart=args.chart, gain=positive(args.gain, "--gain"),
                                   **options, **params)
