@@ -268,6 +268,7 @@ BAD_FILES = {
 
 UNICYCLE = ["--vehicle", "unicycle", "--duration", 2, "--rate", 200]
 CAR = ["--vehicle", "car", "--duration", 2, "--rate", 1000]
+TRAIN = ["--vehicle", "unicycle-trailers", "--duration", 2, "--rate", 1000]
 BAD_TRACK = {
     "unknown vehicle": (["--vehicle", "boat", "--reference", "circle"], "boat"),
     "unknown reference": ([*UNICYCLE, "--reference", "nowhere"], "nowhere"),
@@ -294,6 +295,19 @@ BAD_TRACK = {
     "se2 chart for a car": ([*CAR, "--reference", "circle", "--chart", "se2"], "se2"),
     "heading bound too large": ([*UNICYCLE, "--reference", "circle", "--heading-bound", 2],
                                 "heading_bound"),
+    "hitch length 0": ([*TRAIN, "--reference", "line", "--hitches", "0.6,0"], "d2"),
+    "hitch not a number": ([*TRAIN, "--reference", "line", "--hitches", "a"], "--hitches"),
+    "no trailers": ([*TRAIN, "--reference", "line", "--trailers", 0], "--trailers"),
+    "trailer count not an integer": ([*TRAIN, "--reference", "line", "--trailers", 1.5],
+                                     "--trailers"),
+    "trailers and hitches disagree": ([*TRAIN, "--reference", "line", "--trailers", 2,
+                                       "--hitches", "0.6"], "--trailers"),
+    "wrong number of angles": ([*TRAIN, "--reference", "line", "--initial", "0,0,0,0,0"],
+                               "4 values"),
+    "jack-knifed start": ([*TRAIN, "--reference", "line", "--initial", "0,0,0,1.8"],
+                          "jack-knifed"),
+    "hitches for a unicycle": ([*UNICYCLE, "--reference", "line", "--hitches", "0.6"],
+                               "--hitches"),
     "negative funnel rate": ([*CAR, "--reference", "circle", "--funnel-rate", -1],
                              "--funnel-rate"),
     "steer bound for a unicycle": ([*UNICYCLE, "--chart", "local", "--reference", "circle",
@@ -362,3 +376,17 @@ def test_demo_refuses_bad_input(tmp_path, args, word):
     out_dir = tmp_path / "out"
     out = run("demo", *args, "--out", out_dir)
     check_refused(out, word, out_dir)
+
+
+def test_track_a_unicycle_with_a_trailer(tmp_path):
+    out = run("track", "--vehicle", "unicycle-trailers", "--trailers", "1", "--hitches", "0.6",
+              "--reference", "sideways", "--precision", "0.3", "--rate", "1000",
+              "--duration", "12", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    header = (tmp_path / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:5] == ["t", "x", "y", "theta", "theta_1"]
+    assert {"track_x", "track_y", "track_theta"} <= set(header)
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["vehicle"]["type"] == "unicycle-trailers"
+    assert metrics["vehicle"]["hitches"] == [0.6]
+    assert metrics["holds"] and metrics["max_position_error"] <= 0.3

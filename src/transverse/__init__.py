@@ -34,7 +34,7 @@ from .references import BUILTIN_REFERENCES, Reference, ReferenceState, reference
 from .simulate import Result, TrackingErrors, simulate
 from .systems import ChainSystem, ControlAffineSystem
 from .tracking import ChartTracker, SE2Tracker, Tracker
-from .vehicles import Car, Chart, Unicycle, Vehicle, make_vehicle
+from .vehicles import Car, CarTrailers, Chart, Unicycle, UnicycleTrailers, Vehicle, make_vehicle
 
 try:
     __version__ = version("transverse")
@@ -44,6 +44,7 @@ except PackageNotFoundError:  # running from a source tree without installation
 __all__ = [
     "BUILTIN_REFERENCES",
     "Car",
+    "CarTrailers",
     "Certificate",
     "ChainLaw",
     "ChainSystem",
@@ -74,6 +75,7 @@ __all__ = [
     "TransverseFunction",
     "TransverseLaw",
     "Unicycle",
+    "UnicycleTrailers",
     "Vehicle",
     "__version__",
     "certify",

@@ -49,7 +49,12 @@ def _parser() -> argparse.ArgumentParser:
         description="Simulate a vehicle in the world frame tracking a reference with a "
                     "guaranteed position error after the transient; writes trajectory.csv, "
                     "metrics.json and tracking.png (and tracking.gif with --animate).")
-    track.add_argument("--vehicle", required=True, choices=["unicycle", "car"])
+    track.add_argument("--vehicle", required=True,
+                       choices=["unicycle", "car", "unicycle-trailers", "car-trailers"])
+    track.add_argument("--trailers", type=int, default=None, metavar="N",
+                       help="number of trailers (trains; default: as many as --hitches)")
+    track.add_argument("--hitches", default=None, metavar="d1,...,dN",
+                       help="hitch lengths in metres (trains; default 0.6 each)")
     track.add_argument("--chart", default=None,
                        help="unicycle: se2 (default), local, global; car: local")
     track.add_argument("--wheelbase", type=float, default=None, metavar="L",
@@ -155,9 +160,10 @@ def _track(args) -> int:
     check_output_folder(args.out)  # before the run, so a bad --out fails at once
     params = {}
     if args.wheelbase is not None:
-        if args.vehicle != "car":
-            raise ParameterError("--wheelbase applies to --vehicle car")
+        if not args.vehicle.startswith("car"):
+            raise ParameterError("--wheelbase applies to --vehicle car or car-trailers")
         params["wheelbase"] = positive(args.wheelbase, "--wheelbase")
+    params.update(_train(args))
     options = {}
     if args.heading_bound is not None:
         options["heading_bound"] = args.heading_bound
@@ -185,6 +191,34 @@ def _track(args) -> int:
     print(summary_table([(f"{veh.kind} ({tracker.name})", result)]))
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
+
+
+def _train(args) -> dict:
+    """--trailers and --hitches for the trains, checked against each other."""
+    is_train = args.vehicle.endswith("-trailers")
+    if not is_train:
+        if args.trailers is not None or args.hitches is not None:
+            raise ParameterError(f"--trailers and --hitches apply to trains, not to "
+                                 f"--vehicle {args.vehicle}")
+        return {}
+    hitches = None
+    if args.hitches is not None:
+        try:
+            hitches = [float(v) for v in args.hitches.split(",")]
+        except ValueError:
+            raise ParameterError(f"--hitches must be lengths d1,...,dN in metres, got "
+                                 f"{args.hitches!r}") from None
+        for i, d in enumerate(hitches, start=1):
+            if not d > 0 or d != d or d == float("inf"):
+                raise ParameterError(f"--hitches: d{i} = {d:g} must be a positive length")
+    if args.trailers is not None:
+        if args.trailers < 1:
+            raise ParameterError(f"--trailers must be at least 1, got {args.trailers}")
+        if hitches is not None and len(hitches) != args.trailers:
+            raise ParameterError(f"--trailers {args.trailers} but --hitches gives "
+                                 f"{len(hitches)} lengths")
+        hitches = hitches or [0.6] * args.trailers
+    return {"hitches": hitches or [0.6]}
 
 
 def _initial(text: str, vehicle) -> list[float]:

@@ -55,6 +55,8 @@ def default_initial(vehicle, ref_pose, offset=(-0.4, 0.3, 0.4)):
     q[1] = y + np.sin(th) * dx + np.cos(th) * dy
     for i in vehicle.heading_indices:
         q[i] = th + dth
+    # a train: put its tracked (last) axle, not the tractor, at the offset point
+    q[:2] += q[:2] - vehicle.tracked_pose(q)[:2]
     return q
 
 

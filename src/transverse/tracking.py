@@ -273,10 +273,11 @@ class ChartTracker(Tracker):
         self.gain = positive(gain, "gain")
         self.tube_fraction = _fraction(tube_fraction)
         self.bounds = {"heading": _angle_bound(heading_bound, "heading_bound")}
-        if "steer" in chart.limits:
-            self.bounds["steer"] = _angle_bound(steer_bound, "steer_bound")
-        elif steer_bound is not None:
+        if steer_bound is not None and "steer" not in chart.limits:
             raise ParameterError(f"steer_bound applies to a car, not a {vehicle.kind}")
+        for name in chart.limits:  # the steering of a car, the last hitch of a train
+            self.bounds[name] = _angle_bound(steer_bound if name == "steer" else None,
+                                             f"{name}_bound")
         unit = chain_transverse_function(chart.n, 1.0)
         limits = tuple(chart.limit_component(name, b) for name, b in self.bounds.items())
         self.eps, self.eta = _chain_dilation(unit.mu, chart.position, limits,

@@ -3,15 +3,19 @@
 from .base import Vehicle
 from .car import Car
 from .chart import Chart
+from .trailers import CarTrailers, UnicycleTrailers
 from .unicycle import Unicycle
 
-__all__ = ["Car", "Chart", "Unicycle", "Vehicle", "make_vehicle"]
+__all__ = ["Car", "CarTrailers", "Chart", "Unicycle", "UnicycleTrailers", "Vehicle",
+           "make_vehicle"]
 
-VEHICLES = {"unicycle": Unicycle, "car": Car}
+VEHICLES = {"unicycle": Unicycle, "car": Car, "unicycle-trailers": UnicycleTrailers,
+            "car-trailers": CarTrailers}
 
 
 def make_vehicle(kind: str, **params) -> Vehicle:
-    """A vehicle by its command-line name ("unicycle", "car"), with its parameters."""
+    """A vehicle by its command-line name ("unicycle", "car", "unicycle-trailers",
+    "car-trailers"), with its parameters."""
     from ..errors import ParameterError
 
     try:

@@ -1,0 +1,95 @@
+"""Trains (a unicycle or a car pulling trailers): kinematics, the flat-output chart, tracking.
+
+The chart is derived symbolically (math.md section 7) and plugged into the same tracker as
+the other vehicles; nothing here is trailer-specific controller code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import transverse as tv
+from transverse.vehicles import CarTrailers, UnicycleTrailers
+
+
+def random_train_configurations(veh, count, rng, spread=0.6):
+    """Configurations with every hitch angle (and the steering) inside (-spread, spread)."""
+    q = np.zeros((count, veh.dim))
+    q[:, :2] = rng.uniform(-1, 1, (count, 2))
+    heading = rng.uniform(-spread, spread, count)
+    for i in veh.heading_indices:
+        q[:, i] = heading
+        heading = heading - rng.uniform(-spread, spread, count)
+    if veh._tractor_steer is not None:
+        q[:, veh._tractor_steer] = rng.uniform(-spread, spread, count)
+    return q
+
+
+TRAINS = [UnicycleTrailers([0.6]), UnicycleTrailers([0.6, 0.45]), CarTrailers(0.5, [0.6])]
+
+
+@pytest.mark.parametrize("veh", TRAINS, ids=lambda v: f"{v.kind}-{v.n_trailers}")
+def test_flat_output_chart_identities(veh):
+    """L_g1 z_k = z_{k-1} L_g1 z_1 and L_g2 z_k = 0 for k >= 3 (chain form), dz2 depends on
+    the second input (assignable), and z_{n-1} = tan(theta_N - theta_r)."""
+    ch = veh.chart()
+    assert ch.n == veh.n_trailers + (3 if veh.kind == "unicycle-trailers" else 4)
+    q = random_train_configurations(veh, 200, np.random.default_rng(veh.n_trailers))
+    DB = ch.jacobian(q) @ veh.B(q)  # (L_g1 z_k, L_g2 z_k)
+    x = ch.phi(q)
+    np.testing.assert_allclose(DB[:, 2:, 0], x[:, 1:-1] * DB[:, :1, 0],
+                               rtol=1e-10, atol=1e-13 * np.abs(DB).max())
+    # zero up to rounding relative to the size of the chart's derivatives
+    np.testing.assert_allclose(DB[:, 2:, 1], 0.0, atol=1e-13 * np.abs(DB).max())
+    assert np.abs(DB[:, 1, 1]).min() > 1e-3  # u2 reaches the second input
+    assert np.abs(DB[:, 0, 0]).min() > 1e-3  # u1 = L_g1 x_N v != 0 away from jack-knife
+    last = veh.heading_indices[-1]
+    np.testing.assert_allclose(x[:, -2], np.tan(q[:, last]), rtol=1e-12)
+    np.testing.assert_allclose(x[:, [0, -1]], veh.tracked_pose(q)[:, :2], atol=1e-14)
+
+
+@pytest.mark.parametrize("veh", TRAINS, ids=lambda v: f"{v.kind}-{v.n_trailers}")
+def test_train_kinematics_match_the_hitch_model(veh):
+    """rhs equals B(q) w, and every axle's velocity is along its own heading."""
+    rng = np.random.default_rng(5)
+    q = random_train_configurations(veh, 50, rng)
+    w = rng.uniform(-1, 1, (50, 2))
+    np.testing.assert_allclose(veh.rhs(q, w), np.einsum("...ij,...j->...i", veh.B(q), w),
+                               atol=1e-14)
+    h = 1e-6
+    axles_plus, axles_minus = veh.axles(q + h * veh.rhs(q, w)), veh.axles(q - h * veh.rhs(q, w))
+    th = [q[:, 2], *(q[:, i] for i in veh.heading_indices[1:])]
+    for i in range(veh.n_trailers + 1):
+        vel = (axles_plus[i] - axles_minus[i]) / (2 * h)
+        lateral = -vel[:, 0] * np.sin(th[i]) + vel[:, 1] * np.cos(th[i])
+        np.testing.assert_allclose(lateral, 0.0, atol=1e-8)
+
+
+def test_jack_knifed_and_inconsistent_starts_are_refused():
+    tracker = tv.Tracker.for_vehicle(UnicycleTrailers([0.6]), 0.3)
+    with pytest.raises(tv.DomainError, match="jack-knifed"):
+        tv.simulate(tracker, "line", [0.0, 0.0, 0.0, 1.8], 1.0)
+    with pytest.raises(tv.TransverseError, match="trailing dimension 4"):
+        tv.simulate(tracker, "line", [0.0, 0.0, 0.0], 1.0)
+    for bad in ([], [0.6, 0.0], [-1.0], "abc"):
+        with pytest.raises(tv.ParameterError):
+            UnicycleTrailers(bad)
+
+
+@pytest.mark.parametrize("ref_name", ["still", "line", "circle", "sideways"])
+def test_unicycle_with_one_trailer_tracks_within_precision(ref_name):
+    """The last axle tracks the reference (any reference); every axle keeps its no-slip
+    constraint on the recorded motion (exact arcs for the tractor; the trailers' chords
+    deviate at second order in the 1 ms spacing) and no hitch angle reaches pi/2."""
+    veh = UnicycleTrailers([0.6])
+    tracker = tv.Tracker.for_vehicle(veh, 0.3)
+    ref = tv.Reference.builtin(ref_name)
+    p0 = ref.at(0.0).pose
+    q0 = np.array([p0[0] + 0.7, p0[1] - 0.1, p0[2] + 0.1, p0[2] + 0.1])
+    res = tv.simulate(tracker, ref, q0, 20.0, rate=1000.0)
+    assert res.errors.position[res.t >= 10.0].max() <= 0.3
+    np.testing.assert_allclose(res.tracked, veh.tracked_pose(res.q))
+    speed = max(1.0, np.abs(res.controls[:, 0]).max())
+    assert np.abs(veh.constraint_residual(res.t, res.q)).max() <= 1e-2 * speed
+    assert np.abs(veh.hitch_angles(res.q)).max() < np.pi / 2
