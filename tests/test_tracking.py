@@ -347,3 +347,18 @@ def test_durations_respect_the_start_time_and_whole_periods():
     assert res.t[0] == 30.0 and res.t[-1] == pytest.approx(ref.t0 + ref.duration)
     res = tv.simulate(tracker, ref, [0.0, 0.0, 0.0], 10.06, rate=10.0)
     assert res.t[-1] == pytest.approx(10.0)  # never past the duration asked
+
+
+def test_each_robot_of_a_batch_has_its_own_funnel():
+    """Robots with different initial errors, run together, move as if run alone (to the
+    interpolation of their first tube) and each meets the precision."""
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    q0 = np.array([[0.1, -0.1, 0.1, 0.0], [1.2, 0.8, 0.3, 0.0], [-0.6, 0.2, -0.2, 0.0]])
+    batch = tv.simulate(tracker, "circle", q0, 15.0, rate=1000.0)
+    assert np.ndim(tracker.funnel[1][0]) == 1  # one schedule per robot
+    assert batch.errors.position[batch.t >= 10.0].max() <= 0.3
+    alone = tv.simulate(tracker, "circle", q0[0], 15.0, rate=1000.0)
+    assert tracker.funnel is None  # robot 0 starts inside the tube: no funnel alone
+    # In the batch robot 0's first tube is interpolated at a radius below the table's
+    # first point, i.e. the target tube itself: it runs exactly as alone.
+    np.testing.assert_allclose(batch.q[:, 0], alone.q, atol=1e-9)

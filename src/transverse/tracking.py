@@ -220,11 +220,12 @@ class Tracker:
         chunk = max(1, 2_000_000 // len(grid))
         for i in range(0, len(qf), chunk):  # bounds memory; not a loop over robots
             err = self._alpha_cost(qf[i:i + chunk, None, :], pose[i:i + chunk, None, :],
-                                   grid[None])
+                                   grid[None], slice(i, i + chunk))
             best[i:i + chunk] = grid[np.argmin(err, axis=1)]
         return best.reshape(*batch, self.n_angles)
 
-    def _alpha_cost(self, q, pose, alpha):
+    def _alpha_cost(self, q, pose, alpha, rows):
+        """Squared initial error for the robots ``rows`` of the flattened batch."""
         raise NotImplementedError
 
     # --- errors --------------------------------------------------------------------------
@@ -299,24 +300,37 @@ class ChartTracker(Tracker):
         """Size the first tube to the initial position error (the funnel, see Notes).
 
         With ``funnel_rate`` lambda the dilations move log-linearly from those of a tube
-        of radius max(0.9 precision, e0), e0 the largest initial position error, to the
+        of radius max(0.9 precision, e0), e0 the robot's initial position error, to the
         target ones: log a(t) = log a_inf + (log a_0 - log a_inf) e^{-lambda (t - t0)}, and
         likewise b. The law compensates the known rate df/dt, so z' = K z still holds
         exactly; the tube reaches the precision after ln(ln(a_0 / a_inf) / ln(1 /
-        tube_fraction)) / lambda seconds or so.
+        tube_fraction)) / lambda seconds or so. In a batch each robot has its own first
+        tube, interpolated in log radius between dilations solved at radii a factor 1.5
+        apart, so robots in one batch do not affect each other.
         """
         self.funnel = None
         if self.funnel_rate is None:
             return
         e0, _ = self.errors(np.asarray(q, dtype=float), np.asarray(ref_pose, dtype=float))
-        radius = float(np.max(e0))
         target = self.tube_fraction * self.precision
-        if radius <= target:
+        if float(np.max(e0)) <= target:
             return
-        eps0, eta0 = _chain_dilation(self._unit.mu, self.chart.position, self._limits,
-                                     float(f"{radius:.3g}"))
-        start_log = np.log([eps0, eps0 * eta0])
-        self.funnel = (float(t), tuple((start_log - self._log_target).tolist()))
+        if np.ndim(e0) == 0:
+            eps0, eta0 = _chain_dilation(self._unit.mu, self.chart.position, self._limits,
+                                         float(f"{float(e0):.3g}"))
+            start_log = np.log([eps0, eps0 * eta0])
+            self.funnel = (float(t), tuple((start_log - self._log_target).tolist()))
+            return
+        steps = int(np.ceil(np.log(np.max(e0) / target) / np.log(1.5))) + 1
+        radii = target * 1.5 ** np.arange(steps + 1)
+        table = np.array([np.log(_chain_dilation(self._unit.mu, self.chart.position,
+                                                 self._limits, float(f"{r:.6g}")))
+                          for r in radii])  # a few radii, not a loop over robots
+        log_e = np.log(np.maximum(e0, target))
+        log_eps = np.interp(log_e, np.log(radii), table[:, 0])
+        log_b = np.interp(log_e, np.log(radii), table[:, 0] + table[:, 1])
+        self.funnel = (float(t), (log_eps - self._log_target[0],
+                                  log_b - self._log_target[1]))
 
     def reset(self, alpha=None):
         super().reset(alpha)
@@ -340,7 +354,8 @@ class ChartTracker(Tracker):
         """Whether the tube is the target one to rounding at time(s) t (then f is fixed)."""
         t0, (dA, dB) = self.funnel
         elapsed = (float(t) if np.ndim(t) == 0 else float(np.min(t))) - t0
-        return elapsed > 0 and math.exp(-self.funnel_rate * elapsed) * max(abs(dA), abs(dB)) < 1e-15
+        spread = max(float(np.max(np.abs(dA))), float(np.max(np.abs(dB))))
+        return elapsed > 0 and math.exp(-self.funnel_rate * elapsed) * spread < 1e-15
 
     def transverse_value(self, t, alpha):
         """f_t(alpha) of the (possibly shrinking) tube at time t, (..., n)."""
@@ -350,8 +365,8 @@ class ChartTracker(Tracker):
     def _law(self, t, x, alpha, g0):
         if self.funnel is None or self._funnel_closed(t):
             return self.law.components(x, alpha, g0)
-        if np.ndim(t) == 0:  # one time: plain floats, the hot path of a control step
-            t0, (dA, dB) = self.funnel
+        t0, (dA, dB) = self.funnel
+        if np.ndim(t) == 0 and np.ndim(dA) == 0:  # one robot, one time: plain floats
             phi = math.exp(-self.funnel_rate * max(float(t) - t0, 0.0))
             A, B = self._log_target[0] + dA * phi, self._log_target[1] + dB * phi
             rA, rB = -self.funnel_rate * phi * dA, -self.funnel_rate * phi * dB
@@ -375,10 +390,16 @@ class ChartTracker(Tracker):
         w = comp.join(((n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det))
         return w, comp.join(alpha_dot)
 
-    def _alpha_cost(self, q, pose, alpha):
+    def _alpha_cost(self, q, pose, alpha, rows):
         x = self.chart.phi(self.vehicle.relative(q, pose))
-        t0 = self.funnel[0] if self.funnel else 0.0
-        return np.sum((x - self.transverse_value(t0, alpha)) ** 2, axis=-1)
+        if self.funnel is None:
+            f0 = self.f.value(alpha)
+        else:
+            scale, _ = self.dilation(self.funnel[0])
+            if scale.ndim > 1:  # one first tube per robot
+                scale = scale.reshape(-1, scale.shape[-1])[rows, None, :]
+            f0 = self._unit.value(alpha) * scale
+        return np.sum((x - f0) ** 2, axis=-1)
 
     def z(self, t, q, alpha, ref_pose) -> np.ndarray:
         """z = e^{-A x1} (Phi(q_rel) - f_t(alpha)), in which Prop. 3 gives z' = K z."""
@@ -485,7 +506,7 @@ class SE2Tracker(Tracker):
         w = comp.join((r1 + w1 * alpha_dot, om + dfth * alpha_dot))
         return w, comp.join((alpha_dot,))
 
-    def _alpha_cost(self, q, pose, alpha):
+    def _alpha_cost(self, q, pose, alpha, rows):
         shape = np.broadcast_shapes(q.shape[:-1], alpha.shape[:-1])
         (zx, zy, zth), _, _ = self._z_parts(np.broadcast_to(q, (*shape, 3)),
                                             np.broadcast_to(alpha, (*shape, 1)), pose)
