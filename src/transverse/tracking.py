@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 from . import _components as comp
 from ._validate import as_batch, check_finite, positive
 from .errors import ParameterError, ShapeError
-from .feedback.chain import ChainLaw
+from .feedback.chain import ChainLaw, apply_exp_shift
 from .functions.chain import chain_transverse_function
 from .functions.se2 import SE2TransverseFunction
 from .functions.torus import default_points_per_axis, torus_grid, torus_minimum
@@ -406,8 +406,6 @@ class ChartTracker(Tracker):
         x = self.chart.phi(self.vehicle.relative(np.asarray(q, dtype=float),
                                                  np.asarray(ref_pose, dtype=float)))
         t = np.asarray(t, dtype=float).reshape(-1, *[1] * (x.ndim - 2)) if x.ndim > 1 else t
-        from .feedback.chain import apply_exp_shift
-
         return apply_exp_shift(-x[..., 0], x - self.transverse_value(t, alpha))
 
     def in_domain(self, q, ref_pose):
