@@ -224,17 +224,17 @@ def test_unicycle_charts_all_hold_the_bound(chart, ref_name):
     assert res.errors.position[res.t >= 10.0].max() <= 0.2
 
 
-@pytest.mark.parametrize(("kind", "rate", "holds"), [
-    ("unicycle", 100.0, True), ("unicycle", 1000.0, True),
-    ("car", 1000.0, True),
+@pytest.mark.parametrize(("kind", "rate"), [
+    ("unicycle", 100.0), ("unicycle", 1000.0), ("car", 1000.0),
 ])
-def test_sampled_data_rates(kind, rate, holds):
-    """Which control rates keep the bound (precision 0.2, sideways and circle)."""
+def test_sampled_data_rates_that_hold_the_bound(kind, rate):
+    """Rates enough for precision 0.2 on sideways and circle; the car at 100 Hz is not (see
+    the next test)."""
     for ref_name in ("sideways", "circle"):
         tracker = tv.Tracker.for_vehicle(kind, 0.2)
         ref = tv.Reference.builtin(ref_name)
         res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.1), 20.0, rate=rate)
-        assert (res.errors.position[res.t >= 10.0].max() <= 0.2) == holds
+        assert res.errors.position[res.t >= 10.0].max() <= 0.2
 
 
 def test_car_at_100_hz_is_refused_with_a_clear_error_when_it_cannot_keep_up():

@@ -26,10 +26,11 @@ from typing import NoReturn
 import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline, make_smoothing_spline
 
+from . import _components as comp
 from ._validate import check_finite, positive
 from .errors import InputFileError, ParameterError, ShapeError
 
-__all__ = ["BUILTIN_REFERENCES", "Reference", "ReferenceState", "reference"]
+__all__ = ["BUILTIN_REFERENCES", "Reference", "ReferenceState", "body_twist", "reference"]
 
 Evaluator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -43,6 +44,18 @@ _MIN_ROWS_WITHOUT_VELOCITY = 5
 # _MAX_QUADRATURE_STEP seconds is exact to rounding for the gentle twists references use.
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 _MAX_QUADRATURE_STEP = 0.5
+
+
+def body_twist(pose: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """The world-frame velocity (vx, vy, omega) seen in the frame of ``pose``, (..., 3).
+
+    (R(-theta) (vx, vy), omega): forward speed, lateral (leftward) speed, turn rate; the
+    (a_r, b_r) of the seed's (19). On components, so one state costs numpy scalars.
+    """
+    _, _, th = comp.split(np.asarray(pose, dtype=float))
+    vx, vy, om = comp.split(np.asarray(velocity, dtype=float))
+    c, s = np.cos(th), np.sin(th)
+    return comp.join((c * vx + s * vy, c * vy - s * vx, om))
 
 
 @dataclass(frozen=True)
@@ -97,10 +110,7 @@ class ReferenceState:
 
         Component 0 is the forward speed, 1 the lateral (leftward) speed, 2 the turn rate.
         """
-        c, s = np.cos(self.theta), np.sin(self.theta)
-        forward = c * self.vx + s * self.vy
-        lateral = -s * self.vx + c * self.vy
-        return np.stack([forward, lateral, self.omega], axis=-1)
+        return body_twist(self.pose, self.velocity)
 
     def as_array(self) -> np.ndarray:
         """Return (..., 6): x, y, theta, vx, vy, omega."""

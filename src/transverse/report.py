@@ -13,6 +13,8 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from .errors import InputFileError
 from .simulate import Result
 
@@ -46,8 +48,6 @@ def default_initial(vehicle, ref_pose, offset=(-0.4, 0.3, 0.4)):
 
     Steering and trailer angles start aligned (zero relative angles).
     """
-    import numpy as np
-
     x, y, th = (float(v) for v in ref_pose)
     dx, dy, dth = offset
     q = np.zeros(vehicle.dim)

@@ -31,6 +31,7 @@ from .feedback.chain import ChainLaw, apply_exp_shift
 from .functions.chain import chain_transverse_function
 from .functions.se2 import SE2TransverseFunction
 from .functions.torus import default_points_per_axis, torus_grid, torus_minimum
+from .references import body_twist
 from .vehicles import Vehicle, make_vehicle
 from .vehicles.chart import Chart
 
@@ -49,10 +50,7 @@ def reference_arrays(ref) -> tuple[np.ndarray, np.ndarray]:
     else:
         arr = as_batch(ref, 6, "reference state (x, y, theta, vx, vy, omega)")
         pose, vel = arr[..., :3], arr[..., 3:]
-    vx, vy, om = comp.split(vel)
-    th = pose[..., 2] if pose.ndim > 1 else pose[2]
-    c, s = np.cos(th), np.sin(th)
-    return pose, comp.join((c * vx + s * vy, c * vy - s * vx, om))
+    return pose, body_twist(pose, vel)
 
 
 @dataclass(frozen=True)
@@ -560,9 +558,8 @@ def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int],
     """
     n = len(mu) + 2
     unit = chain_transverse_function(n, 1.0, mu=mu)
-    k = unit.n_angles
-    values = unit.value(torus_grid(k, default_points_per_axis(k, 50_000)))
-    peak = np.max(np.abs(values), axis=tuple(range(values.ndim - 1)))
+    values = _unit_grid_values(mu)
+    peak = np.max(np.abs(values), axis=0)
     p, q = _chain_exponents(n)
     i, j = position
     caps = [(h, np.log(c / peak[h])) for h, c in limits]
@@ -595,6 +592,14 @@ def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int],
             break
         target -= 1.5 * (np.log(true) - np.log(radius))
     return eps, eta
+
+
+@cache
+def _unit_grid_values(mu: tuple[float, ...]) -> np.ndarray:
+    """The unit function on a torus grid, shared by every dilation solved for it."""
+    unit = chain_transverse_function(len(mu) + 2, 1.0, mu=mu)
+    k = unit.n_angles
+    return unit.value(torus_grid(k, default_points_per_axis(k, 50_000)))
 
 
 def _position_radius(f, position) -> float:

@@ -20,6 +20,7 @@ A new vehicle (more trailers) needs only new expressions Phi.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cached_property
 
 import numpy as np
 import sympy as sp
@@ -92,11 +93,18 @@ class Chart:
         self.drift_expr = self.jacobian_expr * frame_motion(vehicle, self.symbols)
         flat = [*self.phi_expr, *self.input_expr, *self.drift_expr]
         self._terms = sp.lambdify(self.symbols, flat, modules="numpy", cse=True)
-        self._phi = lambdify_vector(self.phi_expr, self.symbols)
-        self._jac = lambdify_matrix(self.jacobian_expr, self.symbols)
         self.domain_exprs = tuple(domain)
         self._domain = [(sp.lambdify(self.symbols, e, modules="numpy"), label)
                         for e, label in self.domain_exprs]
+
+    # Lambdified on first use: a train's chart is large and a tracker needs only _terms.
+    @cached_property
+    def _phi(self):
+        return lambdify_vector(self.phi_expr, self.symbols)
+
+    @cached_property
+    def _jac(self):
+        return lambdify_matrix(self.jacobian_expr, self.symbols)
 
     def phi(self, q_rel) -> np.ndarray:
         """x = Phi(q_rel), shape (..., n)."""
