@@ -27,7 +27,8 @@ def best_of(fn, repeat=5):
 def main(argv):
     search = "--search" in argv
     print(f"transverse {tv.__version__}, numpy {np.__version__}")
-    print(f"{'n':>2} {'search s':>9} {'certify s':>10} {'min sigma(H)':>13} {'holds':>6}")
+    print(f"{'n':>2} {'search s':>9} {'certify s':>10} {'min sigma(H)':>13} "
+          f"{'equilibrated':>13} {'50 digits':>10} {'holds':>6}")
     for n in sorted(stored_coefficients()):
         t_search = f"{tv.search_coefficients(n).seconds:9.2f}" if search else f"{'-':>9}"
         f = tv.chain_transverse_function(n)
@@ -35,6 +36,7 @@ def main(argv):
         cert = tv.certify(tv.ChainSystem(n), f)
         t_cert = time.perf_counter() - t0
         print(f"{n:2d} {t_search} {t_cert:10.2f} {cert.min_singular_value:13.3e} "
+              f"{cert.scaled_min_singular_value:13.3e} {cert.verified_min_singular_value:10.3e} "
               f"{cert.holds!s:>6}")
     print()
     print(f"{'n':>2} {'states':>7} {'ChainLaw ms':>12} {'us/state':>9}")

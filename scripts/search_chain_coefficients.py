@@ -4,6 +4,9 @@ Usage: python scripts/search_chain_coefficients.py [N ...]   (default: 3 4 5 6 7
 
 Entries for dimensions not searched in this run are kept. Each result is certified before it
 is written; a search whose best candidate is not certified is reported and not written.
+For n >= 8 the score is the equilibrated sigma_min (what certify decides on): the raw one,
+~3e-17 there, is still computed exactly but is too flat for the optimiser. n = 8 takes about
+20 minutes on one idle core.
 """
 
 from __future__ import annotations
@@ -25,7 +28,8 @@ def main(argv: list[str]) -> int:
     table = json.loads(DATA.read_text()) if DATA.exists() else {"coefficients": {}}
     table["criterion"] = CRITERION
     for n in dims:
-        result = tv.search_coefficients(n)
+        score = "equilibrated" if n >= 8 else "raw"
+        result = tv.search_coefficients(n, score=score)
         status = "certified" if result.holds else "NOT certified, not written"
         print(f"n={n}: mu={result.mu} sigma_min={result.min_singular_value:.3e} "
               f"size={result.size:.9f} ({result.seconds:.1f} s, {status})", flush=True)
@@ -33,6 +37,7 @@ def main(argv: list[str]) -> int:
             table["coefficients"][str(n)] = {
                 "mu": list(result.mu),
                 "construction": result.construction,
+                "score": score,
                 "min_singular_value": result.min_singular_value,
                 "size": result.size,
             }

@@ -1,7 +1,9 @@
 """Proposition 3: along the simulated closed loop, z = e^{-A x1} (x - f(alpha)) obeys z' = K z."""
 
+import mpmath
 import numpy as np
 import pytest
+import sympy as sp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
@@ -54,8 +56,10 @@ def closed_loop_z_error(f, K, x0, alpha0, duration, scale):
 
 # The angle rates are ~ |x~| / sigma_min(H): sigma_min ~ 1e-5 for n = 5 makes an O(1) g0
 # cost minutes of integration (not accuracy), hence the smaller sizes. n = 7 is out of
-# reach: sigma_min ~ 1e-12 gives rates ~ 1e8 |x~_1| and x - f(alpha) is then rounding
-# noise amplified 1e12 times (measured; see the issue note).
+# reach in double precision: sigma_min ~ 1e-12 makes the loop stiff, and at a size where
+# it is not (1e-10) x - f(alpha) is rounding noise amplified by H's conditioning: measured
+# 2e-4 relative after 0.5 s, in 120 s of DOP853 (Radau: over 600 s). Prop. 3 at n = 6..8 is
+# checked pointwise instead, below.
 @pytest.mark.parametrize(("n", "size"), [(3, 1.0), (4, 0.1), (5, 0.01)])
 def test_z_follows_exp_Kt_under_unbounded_time_varying_perturbation(n, size):
     f = tv.chain_transverse_function(n, eps=0.5)
@@ -70,6 +74,57 @@ def test_z_follows_exp_Kt_under_unbounded_time_varying_perturbation(n, size):
              * np.linalg.norm(exp_shift(n, -y[0, 0]), 2) * np.linalg.norm(x_tilde[0]))
     assert np.linalg.norm(x_tilde[-1]) <= bound
     assert bound < 0.5 * np.linalg.norm(x_tilde[0])
+
+
+def mp_column(values):
+    return mpmath.matrix([mpmath.mpf(float(v)) for v in values])
+
+
+@pytest.mark.parametrize("n", [3, 4, 5, 6, 7, 8])
+def test_the_closed_loop_vector_field_gives_z_dot_equal_K_z_at_every_order(n):
+    # Prop. 3 pointwise, where integrating is out of reach (n >= 6): at random (t, x, alpha)
+    # take y' = (x', alpha') from the law in double, then compute z' = e^{-A x1} (x' - J alpha'
+    # - A x1' x~) in 50 digits with f and J from f's exact symbolic form. Exactly, z' = K z.
+    # In double, the law's solve of H w = rhs (w = (u, alpha')) is backward stable for the
+    # equilibrated H = R Hs C: its residual is at most about n u |R| |Hs| |C w|, which
+    # e^{-A x1} carries into z'. That is the bound (measured at 0.001-0.08 of it for
+    # n = 3..8). It is below 1e-3 up to n = 7 and ~1 at n = 8 (sigma_min 3e-17: the law
+    # is at the end of double precision there), so the error must also stay below 5 %,
+    # where a wrong law is off by O(1).
+    from transverse.functions.certify import matrix_scales
+
+    f = tv.chain_transverse_function(n, eps=0.5)
+    expr, angles = f.symbolic()
+    f_mp = sp.lambdify(angles, expr, "mpmath")
+    J_mp = sp.lambdify(angles, expr.jacobian(sp.Matrix(angles)), "mpmath")
+    K = gain(n)
+    law = tv.ChainLaw(f, K, unbounded_g0)
+    rng = np.random.default_rng(n)
+    A = mpmath.matrix(chain_shift(n).tolist())
+    for _ in range(10):
+        alpha = rng.uniform(0, 2 * np.pi, n - 2)
+        x = f.value(alpha) + 1e-2 * rng.uniform(-1, 1, n)
+        t = rng.uniform(0, 5)
+        dy = law.closed_loop(t, np.r_[x, alpha])
+        with mpmath.workdps(50):
+            angles_mp = [mpmath.mpf(float(a)) for a in alpha]
+            x_tilde = mp_column(x) - mpmath.matrix(f_mp(*angles_mp))
+            E = mpmath.expm(-A * mpmath.mpf(float(x[0])))
+            z = E * x_tilde
+            z_dot = E * (mp_column(dy[:n]) - mpmath.matrix(J_mp(*angles_mp)) * mp_column(dy[n:])
+                         - A * x_tilde * mpmath.mpf(float(dy[0])))
+            Kz = mpmath.matrix(K.tolist()) * z
+            error = float(mpmath.norm(z_dot - Kz) / mpmath.norm(Kz))
+            H = tv.transversality_matrix(tv.ChainSystem(n), f, alpha)
+            row, col = matrix_scales(H[None])
+            ER = float(mpmath.mnorm(E * mpmath.diag([mpmath.mpf(float(r)) for r in row]), "F"))
+            Kz_norm = float(mpmath.norm(Kz))
+        g0 = unbounded_g0(t, x)
+        w = np.r_[dy[0] - g0[0], dy[1] - g0[1], dy[n:]]  # x' = g0 + G u, G's rows 1-2 = I
+        bound = (n * np.finfo(float).eps * ER * np.linalg.norm(H / row[:, None] / col, 2)
+                 * np.linalg.norm(col * w) / Kz_norm)
+        assert error < 0.05
+        assert error <= bound, (error, bound)
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -54,17 +54,14 @@ def test_dilation_scales_component_k_by_eps_to_its_weight():
     np.testing.assert_allclose(f.value(alpha), f1.value(alpha) * 0.3**weights, rtol=1e-13)
 
 
-N8_GAP = pytest.mark.xfail(
-    strict=True, raises=tv.DimensionError,
-    reason="no n = 8 coefficients certified: best equilibrated sigma_min 3.2e-13 is below the "
-           "1e-12 margin over rounding (see the issue note); strict, so a fix shows up")
-
-
-@pytest.mark.parametrize("n", [*range(3, 8), pytest.param(8, marks=N8_GAP)])
+@pytest.mark.parametrize("n", range(3, 9))
 def test_shipped_coefficients_are_certified_and_of_unit_size(n):
     f = tv.chain_transverse_function(n)
     cert = tv.certify(tv.ChainSystem(n), f)
     assert cert.holds, cert.message
+    # The double-precision minimum is confirmed in 50 digits at its point.
+    assert cert.verified_min_singular_value == pytest.approx(cert.scaled_min_singular_value,
+                                                             rel=1e-2)
     assert cert.min_singular_value == pytest.approx(stored_coefficients()[n]["min_singular_value"],
                                                     rel=0.05)
     # Unit size: random points never exceed 1 and the refined maximum reaches it.
@@ -108,6 +105,42 @@ def test_certify_accepts_a_user_function_with_an_extra_angle():
     # H is 3 x 4; its first three columns alone are f^3's H, so sigma_min is at least theirs.
     f3 = ChainTransverseFunction([mu])
     assert cert.min_singular_value >= tv.certify(tv.ChainSystem(3), f3).min_singular_value - 1e-9
+
+
+def test_the_50_digit_recheck_rejects_a_minimum_made_of_rounding():
+    # f2 carries 1e15 (sin^2 + cos^2 - 1): zero exactly, ~0.1 of rounding in double, and
+    # f2 enters H through g1(f). The double search then finds a minimum well above the
+    # threshold, of a matrix that is not H.
+    a = sp.Symbol("a")
+    mu = 0.8
+    noise = 10**15 * (sp.sin(a) ** 2 + sp.cos(a) ** 2 - 1)
+    expr = [mu * sp.sin(a), mu * sp.cos(a) + noise, mu**2 * sp.sin(2 * a) / 4]
+    noisy = tv.certify(tv.ChainSystem(3), tv.SymbolicTransverseFunction(expr, [a]))
+    exact = tv.certify(tv.ChainSystem(3), ChainTransverseFunction([mu]))
+    assert exact.holds
+    assert noisy.scaled_min_singular_value > 1e3 * noisy.rtol * exact.max_singular_value
+    assert not noisy.holds and "rounding noise" in noisy.message
+    # Exactly, the noisy expression is f^3: the recheck at the worst point sees f^3's H there.
+    H3 = tv.transversality_matrix(tv.ChainSystem(3), ChainTransverseFunction([mu]),
+                                  noisy.scaled_worst_alpha)
+    assert abs(noisy.verified_min_singular_value - noisy.scaled_min_singular_value) > \
+        0.01 * noisy.verified_min_singular_value
+    assert np.linalg.det(H3) == pytest.approx(mu**2 / 2, rel=1e-12)
+
+
+def test_a_numerical_function_is_certified_without_the_recheck():
+    f3 = ChainTransverseFunction([0.9])
+
+    class Numerical(tv.TransverseFunction):
+        n, n_angles = 3, 1
+
+        def _evaluate(self, alpha):
+            return f3.value_and_jacobian(alpha)
+
+    cert = tv.certify(tv.ChainSystem(3), Numerical())
+    assert cert.holds and cert.verified_min_singular_value is None
+    assert cert.min_singular_value == pytest.approx(
+        tv.certify(tv.ChainSystem(3), f3).min_singular_value, rel=1e-9)
 
 
 def test_too_few_angles_cannot_be_transverse():

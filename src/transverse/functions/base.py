@@ -53,6 +53,14 @@ class TransverseFunction:
         """Both at once, for the feedback laws' hot path."""
         return self._evaluate(self._angles(alpha))
 
+    def symbolic(self) -> tuple[sp.Matrix, tuple[sp.Symbol, ...]] | None:
+        """f as exact sympy expressions in angle symbols, or None when it has no such form.
+
+        :func:`transverse.certify` re-evaluates H in high precision from it, which is what
+        makes a certificate of a badly graded H (high-order chains) trustworthy.
+        """
+        return None
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n={self.n}, n_angles={self.n_angles})"
 
@@ -91,3 +99,7 @@ class SymbolicTransverseFunction(TransverseFunction):
     def _evaluate(self, alpha):
         cols = np.moveaxis(alpha, -1, 0)
         return self._value_fn(*cols), self._jac_fn(*cols)
+
+    def symbolic(self) -> tuple[sp.Matrix, tuple[sp.Symbol, ...]]:
+        """The expressions and angles it was built from."""
+        return self.expr, self.angles

@@ -5,19 +5,25 @@ Theorem 1's condition (1)-(2): f is transverse to g_1..g_m when
     H(alpha) = [ g_1(f(alpha)) ... g_m(f(alpha)) | -df/dalpha_{m+1} ... -df/dalpha_nbar ]
 
 has rank n for every alpha. The certificate is the minimum over the torus of sigma_min(H),
-found on a regular grid and refined locally from the worst grid points.
+found on a regular grid and refined locally from the worst grid points, then re-evaluated at
+the worst point in 50-digit arithmetic when f and the fields have a symbolic form.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import mpmath
 import numpy as np
+import sympy as sp
 
 from ..errors import ShapeError
 from ..systems import ControlAffineSystem
 from .base import TransverseFunction
 from .torus import default_points_per_axis, torus_grid, torus_minimum
+
+HIGH_PRECISION_DIGITS = 50
+AGREEMENT = 1e-2  # double vs 50-digit sigma_min at the worst point, relative
 
 __all__ = [
     "Certificate",
@@ -88,7 +94,8 @@ class Certificate:
     worst_alpha : ndarray
         Where it is attained.
     holds : bool
-        True when the equilibrated H keeps sigma_min > rtol * sigma_max everywhere:
+        True when the equilibrated H keeps sigma_min > rtol * sigma_max everywhere, and the
+        50-digit value at the worst point (when there is one) confirms the double one:
         rank H = n on the whole torus.
     scaled_min_singular_value : float
         Smallest singular value of the equilibrated H (see :func:`matrix_scales`) over the
@@ -97,6 +104,9 @@ class Certificate:
         Where it is attained.
     max_singular_value : float
         Largest singular value of H over the grid (the scale of H).
+    verified_min_singular_value : float or None
+        ``scaled_min_singular_value`` recomputed at ``scaled_worst_alpha`` in 50-digit
+        arithmetic from the symbolic forms of f and of the fields (None without them).
     grid_min : float
         Smallest value on the grid alone, before refinement.
     points_per_axis : int
@@ -115,6 +125,7 @@ class Certificate:
     scaled_min_singular_value: float
     scaled_worst_alpha: np.ndarray
     max_singular_value: float
+    verified_min_singular_value: float | None
     grid_min: float
     points_per_axis: int
     evaluations: int
@@ -150,7 +161,7 @@ def certify(
     points_per_axis: int | None = None,
     grid_budget: int = 200_000,
     refine: int = 4,
-    rtol: float = 1e-12,
+    rtol: float | None = None,
 ) -> Certificate:
     """Certify that f is transverse to the control fields of ``system`` (condition (1)).
 
@@ -166,11 +177,14 @@ def certify(
         Approximate number of grid points when ``points_per_axis`` is not given.
     refine : int
         Local refinements started from the worst distinct grid points.
-    rtol : float
-        ``holds`` requires sigma_min > rtol * sigma_max for the equilibrated H. The default
-        1e-12 is about a thousand times the rounding error of an SVD of an equilibrated
-        matrix of size <= 10 (~ n * 2.2e-16 * sigma_max), so a value above it is not
-        rounding noise.
+    rtol : float, optional
+        ``holds`` requires sigma_min > rtol * sigma_max for the equilibrated H everywhere.
+        Default ``10 * n_bar * 2.2e-16``: a computed singular value is within about
+        ``n_bar * 2.2e-16 * sigma_max`` of the exact one (LAPACK's error bound for the SVD,
+        with the entries of the equilibrated H at most 1), so a minimum ten times above it
+        cannot be rounding noise hiding a rank drop. Where f and the fields are symbolic,
+        the minimum is also recomputed in 50-digit arithmetic and must agree to 1 %, which
+        covers rounding in the evaluation of H itself.
 
     Returns
     -------
@@ -181,8 +195,11 @@ def certify(
     k = f.n_angles
     n_bar = system.m + k
     p = points_per_axis or default_points_per_axis(k, grid_budget)
+    if rtol is None:
+        rtol = 10.0 * n_bar * np.finfo(float).eps
     if n_bar < system.n:
-        return Certificate(0.0, np.zeros(k), False, 0.0, np.zeros(k), 0.0, 0.0, p, 0, rtol,
+        return Certificate(0.0, np.zeros(k), False, 0.0, np.zeros(k), 0.0, None, 0.0, p, 0,
+                           rtol,
                            f"not transverse: H is {system.n} x {n_bar}, rank n = {system.n} "
                            "is impossible")
     coarse = torus_grid(k, min(p, default_points_per_axis(k, 20_000)))
@@ -202,9 +219,16 @@ def certify(
     found_scaled = torus_minimum(scaled_min, k, points_per_axis=p, refine=refine)
     holds = bool(found_scaled.value > rtol * scaled_max)
     verdict = "transverse" if holds else "NOT transverse"
+    verified = None
+    H_exact = _high_precision_matrix(system, f)
+    if H_exact is not None:
+        verified = _high_precision_sigma_min(H_exact, found_scaled.alpha, scales)
+        if holds and abs(verified - found_scaled.value) > AGREEMENT * verified:
+            holds, verdict = False, "NOT certified (H in double precision is rounding noise)"
     message = (f"{verdict}: min sigma_min(H) = {found.value:.4g} at alpha = "
                f"{np.array2string(found.alpha, precision=3)} (sigma_max {sigma_max:.3g}); "
-               f"equilibrated: {found_scaled.value:.4g}")
+               f"equilibrated: {found_scaled.value:.4g} (threshold {rtol * scaled_max:.2g}"
+               + ("" if verified is None else f", {verified:.4g} in 50 digits") + ")")
     line = np.linspace(0.0, 2 * np.pi, 361)
     slices = []
     for i in range(k):
@@ -212,6 +236,30 @@ def certify(
         pts[:, i] = line
         slices.append((line, sigma_min(pts)))
     return Certificate(found.value, found.alpha, holds, found_scaled.value, found_scaled.alpha,
-                       sigma_max, found.grid_value, p,
+                       sigma_max, verified, found.grid_value, p,
                        found.evaluations + found_scaled.evaluations, rtol, message,
                        tuple(slices))
+
+
+def _high_precision_matrix(system: ControlAffineSystem, f: TransverseFunction):
+    """H(alpha) as an mpmath function of the angles, or None without symbolic forms."""
+    form = f.symbolic()
+    if form is None or system.symbolic_fields is None:
+        return None
+    expr, angles = form
+    at_f = dict(zip(system.state, expr, strict=True))
+    G = sp.Matrix.hstack(*(sp.Matrix(g).subs(at_f) for g in system.symbolic_fields))
+    H = sp.Matrix.hstack(G, -expr.jacobian(sp.Matrix(angles)))
+    return sp.lambdify(angles, H, modules="mpmath")
+
+
+def _high_precision_sigma_min(H_exact, alpha: np.ndarray, scales) -> float:
+    """sigma_min of the equilibrated H at ``alpha``, in 50-digit arithmetic."""
+    row, col = scales
+    with mpmath.workdps(HIGH_PRECISION_DIGITS):
+        H = mpmath.matrix(H_exact(*(mpmath.mpf(float(a)) for a in alpha)))
+        for i in range(H.rows):
+            for j in range(H.cols):
+                H[i, j] /= mpmath.mpf(float(row[i])) * mpmath.mpf(float(col[j]))
+        sigma = mpmath.svd_r(H, compute_uv=False)
+        return float(min(sigma[i] for i in range(len(sigma))))

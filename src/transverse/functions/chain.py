@@ -145,6 +145,18 @@ class ChainTransverseFunction(TransverseFunction):
         v, J = self._evaluate(comp.join(alpha))
         return list(comp.split(v)), [list(comp.split(J[..., i, :])) for i in range(n)]
 
+    def symbolic(self) -> tuple[sp.Matrix, tuple[sp.Symbol, ...]]:
+        """f_eps in the angles a3..an, with mu, eps and eta as exact rationals.
+
+        The rationals are the binary values of the floats, so the expressions are exactly
+        the function the numerical code evaluates, up to its rounding.
+        """
+        f, a, m = _symbolic_form(self.n, self.construction)
+        exact = dict(zip(m, (sp.Rational(v) for v in self.mu), strict=True))
+        scale = [sp.Rational(self.eps) ** int(w) * (sp.Rational(self.eta) if i >= 1 else 1)
+                 for i, w in enumerate(self.weights)]
+        return sp.Matrix([sc * e.subs(exact) for sc, e in zip(scale, f, strict=True)]), a
+
     @property
     def size(self) -> float:
         """max over the torus of |f_eps(alpha)| (grid, then refinement)."""
@@ -213,8 +225,28 @@ def _product_form_fn(n: int):
     Jacobian row-major), sympy's exact derivative with common subexpressions shared; it
     runs on numpy scalars (one robot) and on arrays (a batch or a grid) alike.
     """
+    f, a, m = _symbolic_form(n, "product")
+    jac = f.jacobian(sp.Matrix(a))
+    return sp.lambdify([*a, *m], [*f, *jac], modules="numpy", cse=True)
+
+
+@cache
+def _symbolic_form(n: int, construction: str) -> tuple[sp.Matrix, tuple, tuple]:
+    """f^n undilated, as sympy expressions in the angles a3..an and the coefficients m3..mn.
+
+    ``"product"``: the closed form of :func:`_product_form_fn`; ``"paper"``: the recursion
+    of :class:`ChainTransverseFunction`.
+    """
     a = sp.symbols(f"a3:{n + 1}", real=True)
     m = sp.symbols(f"m3:{n + 1}", real=True)
+    if construction == "paper":
+        f = [m[0] * sp.sin(a[0]), m[0] * sp.cos(a[0]), m[0] ** 2 * sp.sin(2 * a[0]) / 4]
+        for l in range(4, n + 1):
+            ml, al, f1 = m[l - 3], a[l - 3], f[0]
+            f[0] = f[0] + ml * sp.sin(al)
+            f[l - 2] = f[l - 2] + ml ** (l - 2) * sp.cos(al)
+            f.append(ml ** (l - 1) * sp.sin(2 * al) / 4 + ml ** (l - 2) * sp.cos(al) * f1)
+        return sp.Matrix(f), a, m
     s = {2: sp.Integer(0)}
     for k in range(3, n + 1):
         s[k] = s[k - 1] + m[k - 3] * sp.sin(a[k - 3])
@@ -226,8 +258,7 @@ def _product_form_fn(n: int):
         f.append(sum(c[k] * s[k - 1] ** (i + 1 - k) / factorial(i + 1 - k)
                      for k in range(3, min(i + 1, n) + 1))
                  + sum(d[k] * s[k - 1] ** (i - k) / factorial(i - k) for k in range(3, i + 1)))
-    jac = sp.Matrix(f).jacobian(sp.Matrix(a))
-    return sp.lambdify([*a, *m], [*f, *jac], modules="numpy", cse=True)
+    return sp.Matrix(f), a, m
 
 
 CONSTRUCTIONS = {"product": _product_form, "paper": _chain_recursion}
