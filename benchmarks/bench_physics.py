@@ -1,16 +1,17 @@
 """Physics benchmark (issue 7): prints tables; not a test.
 
-1. Real-time factor of :func:`transverse.physics.run` (simulated seconds per wall second,
-   one core) at 1 kHz physics, for both vehicles at 100 Hz control and the car at 1 kHz,
-   and where the time goes (tracker, MuJoCo alone); MuJoCo's cost per step for each
-   integrator on the shipped models.
+1. Real-time factor of :func:`transverse.physics.run`'s loop (simulated seconds per wall
+   second, one core) at 1 kHz physics, for both vehicles at 100 Hz and 1 kHz control (the
+   midpoint rule, and at 1 kHz also the plain step), where the time goes (tracker, MuJoCo
+   alone), and the one-off setup (the kinematic demand check and the choice of the initial
+   angles); MuJoCo's cost per step for each integrator on the shipped models.
 2. The robustness table: for each vehicle and for still, circle, sideways, stop-and-go,
    the steady error (largest position error after a 15 s transient of a 30 s run) at
    nominal settings and with one factor changed at a time (noise sigma 1 / 5 cm, a
    measurement or control delay of 10 / 50 ms, friction x0.5 / x0.25), as a multiple of
    the precision (the kinematic guarantee), next to the kinematic simulation's own figure.
-   The unicycle is controlled at 100 Hz; the car at 1 kHz (at 100 Hz its loop fails on the
-   circle, see the last table), precision 0.2 m and 0.3 m.
+   Both vehicles are controlled at 100 Hz, precision 0.2 m and 0.3 m. The car at 1 kHz
+   control, nominal physics, closes the output.
 
 Usage: python benchmarks/bench_physics.py [--quick]
 """
@@ -30,12 +31,17 @@ from transverse.physics.robustness import CONDITIONS, format_table, robustness_t
 PRECISION = {"unicycle": 0.2, "car": 0.3}
 
 
-def real_time_factor(kind: str, rate: float, reference: str, duration: float) -> dict:
+def real_time_factor(kind: str, rate: float, reference: str, duration: float,
+                     midpoint: bool = True) -> dict:
     tracker = tv.Tracker.for_vehicle(kind, PRECISION[kind])
-    res = physics.run(tracker, reference, duration=duration, rate=rate)
+    tic = time.perf_counter()
+    res = physics.run(tracker, reference, duration=duration, rate=rate, midpoint=midpoint)
+    total = time.perf_counter() - tic
     steps = len(res.t)
+    m = res.metrics(transient=duration / 2)
     return {"rtf": res.real_time_factor, "tracker_share": res.control_time * steps /
-            res.wall_time, "holds": res.metrics(transient=duration / 2)["holds"]}
+            res.wall_time, "step_us": res.control_time * 1e6, "setup": total - res.wall_time,
+            "holds": m["holds"], "ratio": m["max_position_error"] / PRECISION[kind]}
 
 
 def mujoco_us_per_step(name: str, integrator: str, steps: int = 20_000) -> float:
@@ -65,19 +71,25 @@ def main() -> None:
                  for i in ("implicitfast", "Euler", "RK4")]
         print(f"  {name:9s} " + "   ".join(cells))
 
-    print(f"\nreal-time factor of physics.run, 1 kHz physics, {duration:g} s of circle / "
-          f"sideways (one core)")
-    print("  vehicle   control Hz  reference   RTF    tracker share  holds")
-    for kind, rate in (("unicycle", 100.0), ("car", 100.0), ("unicycle", 1000.0),
-                       ("car", 1000.0)):
-        for ref in ("circle", "sideways"):
+    print(f"\nreal-time factor of physics.run's loop, 1 kHz physics, {duration:g} s runs "
+          f"(one core); 'step' = the tracker's step, 'setup' = the demand check and the "
+          f"initial angles, before the loop; 'x prec' = steady error / precision")
+    print("  vehicle   control Hz  step rule  reference      RTF  tracker  step us  "
+          "setup s  x prec  holds")
+    for kind, rate, midpoint in (("unicycle", 100.0, True), ("car", 100.0, True),
+                                 ("unicycle", 1000.0, True), ("car", 1000.0, True),
+                                 ("unicycle", 1000.0, False), ("car", 1000.0, False)):
+        rule = "midpoint" if midpoint else "plain"
+        for ref in ("circle", "stop-and-go", "sideways"):
             try:
-                r = real_time_factor(kind, rate, ref, duration)
+                r = real_time_factor(kind, rate, ref, duration, midpoint)
             except tv.TransverseError as exc:
-                print(f"  {kind:9s} {rate:10.0f}  {ref:10s}  fails: {str(exc)[:60]}")
+                print(f"  {kind:9s} {rate:10.0f}  {rule:9s}  {ref:12s} fails: "
+                      f"{str(exc)[:70]}")
                 continue
-            print(f"  {kind:9s} {rate:10.0f}  {ref:10s} {r['rtf']:6.1f}x {r['tracker_share']:9.0%}"
-                  f"       {r['holds']}")
+            print(f"  {kind:9s} {rate:10.0f}  {rule:9s}  {ref:12s} {r['rtf']:5.1f}x "
+                  f"{r['tracker_share']:7.0%} {r['step_us']:8.0f} {r['setup']:8.2f} "
+                  f"{r['ratio']:7.2f}  {r['holds']}")
 
     conditions = CONDITIONS if not args.quick else CONDITIONS[::3]
     print(f"\nrobustness: steady error = max position error after {duration / 2:g} s of a "
@@ -85,14 +97,14 @@ def main() -> None:
           f"'sat' = fraction of control samples with an actuator at its limit, 'slip' = "
           f"largest wheel or axle slip speed (m/s), both after the transient")
     tic = time.perf_counter()
-    rows = robustness_table(vehicles=[("unicycle", 0.2, 100.0), ("car", 0.3, 1000.0)],
+    rows = robustness_table(vehicles=[("unicycle", 0.2, 100.0), ("car", 0.3, 100.0)],
                             conditions=conditions, duration=duration,
                             transient=duration / 2)
     print(format_table(rows))
     print(f"({time.perf_counter() - tic:.0f} s)")
 
-    print("\nthe car at 100 Hz control, nominal physics")
-    rows = robustness_table(vehicles=[("car", 0.3, 100.0)], conditions=CONDITIONS[:1],
+    print("\nthe car at 1 kHz control, nominal physics")
+    rows = robustness_table(vehicles=[("car", 0.3, 1000.0)], conditions=CONDITIONS[:1],
                             duration=duration, transient=duration / 2)
     print(format_table(rows))
     ok = [r for r in rows if not r["failure"]]

@@ -25,11 +25,14 @@ DURATION, TRANSIENT = 20.0, 10.0
 # leaving the robot a few cm behind the kinematic one. 1.25 x leaves room for that and no
 # more: a broken conversion or delay handling costs several precisions.
 UNICYCLE_MULTIPLE = 1.25
-# The car's tracker needs fast control (its kinematic loop already fails at 100 Hz on
-# sideways); with physics at 100 Hz it fails on the circle too, at 1 kHz it holds it at
-# 0.90 x. Sideways is physically out of reach for the car: the kinematic tracker asks for
-# 4.5 m/s and 107 rad/s of steering rate, the model tops out at 2 m/s and 8 rad/s.
-CAR_MULTIPLE, CAR_RATE = 1.25, 1000.0
+# The car at 100 Hz control too (the tracker's controls are those of each period's midpoint,
+# and its angles start at the stable state of the reference's motion): measured 0.50 x on
+# still (the start's own error), 0.90 x on circle, 0.95 x on stop-and-go, as kinematically
+# (0.50 / 0.88 / 0.91). Before, at 100 Hz it left its chart on the circle; a circle with
+# 1 cm of noise or 50 ms of control delay failed even at 1 kHz. Sideways is refused: the
+# kinematic tracker asks for ~5 m/s and ~70 rad/s of steering rate against the model's
+# 2 m/s and 8 rad/s.
+CAR_MULTIPLE, CAR_RATE = 1.1, 100.0
 
 
 def unicycle(precision: float = 0.2) -> tv.Tracker:
@@ -44,16 +47,50 @@ def test_diff_drive_tracks_within_a_multiple_of_precision(reference):
     assert m["max_abs_lateral_slip"] < 0.1  # the wheels grip sideways
 
 
-def test_car_tracks_the_circle_within_a_multiple_of_precision():
+@pytest.mark.parametrize("reference", ["still", "circle", "stop-and-go"])
+def test_car_tracks_within_a_multiple_of_precision_at_100_hz(reference):
     tracker = tv.Tracker.for_vehicle("car", 0.3)
-    res = physics.run(tracker, "circle", duration=DURATION, rate=CAR_RATE)
+    res = physics.run(tracker, reference, duration=DURATION, rate=CAR_RATE)
     m = res.metrics(transient=TRANSIENT)
     assert m["max_position_error"] <= CAR_MULTIPLE * 0.3
     assert res.q.shape == (len(res.t), 4)
-    # q[:, 3] is the steering joint: on the circle of radius 2 it settles near
-    # atan(L / R) = 0.245 rad, give or take the tube's own steering.
-    after = res.t >= TRANSIENT
-    assert abs(np.median(res.q[after, 3]) - np.arctan(0.5 / 2.0)) < 0.1
+    if reference == "circle":
+        # q[:, 3] is the steering joint: on the circle of radius 2 it settles near
+        # atan(L / R) = 0.245 rad, give or take the tube's own steering.
+        after = res.t >= TRANSIENT
+        assert abs(np.median(res.q[after, 3]) - np.arctan(0.5 / 2.0)) < 0.1
+
+
+@pytest.mark.parametrize("settings", [{"noise": 0.01}, {"control_delay": 0.05}])
+def test_car_holds_the_circle_with_noise_or_a_long_control_delay(settings):
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    res = physics.run(tracker, "circle", duration=DURATION, rate=CAR_RATE, **settings)
+    assert res.metrics(transient=TRANSIENT)["max_position_error"] <= CAR_MULTIPLE * 0.3
+
+
+def test_car_starts_from_the_angles_whose_transient_fits_its_servo():
+    """On the reference, two angle pairs tie for the least initial error; from one the
+    kinematic loop asks for ~10x the steering rate it needs from the other. The chosen one
+    stays within the 8 rad/s servo."""
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    ref = tv.Reference.builtin("circle")
+    q0 = np.zeros(4)
+    chosen = tracker.initial_alpha_for(ref, q0)
+
+    def peak_steer_rate(alpha0):
+        res = tv.simulate(tracker, ref, q0, 4.0, rate=100.0, midpoint=True, alpha0=alpha0)
+        return np.abs(res.commanded[:, 1]).max()
+
+    assert peak_steer_rate(chosen) < 8.0
+    assert peak_steer_rate([3 * np.pi / 2, np.pi / 2]) > 30.0
+
+
+def test_car_sideways_is_refused_with_what_it_would_need():
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    with pytest.raises(tv.ParameterError,
+                       match=r"'sideways' is beyond what car\.xml can do .* m/s, .* rad/s of "
+                             r"steering rate .*model gives 1\.98 m/s, 8 rad/s"):
+        physics.run(tracker, "sideways", duration=10.0, rate=CAR_RATE)
 
 
 def test_same_seed_same_run_other_seed_other_run():

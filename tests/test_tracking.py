@@ -271,6 +271,56 @@ def test_step_advances_alpha_with_the_held_rate_over_irregular_periods():
         tracker.step(0.01, q, ref.at(0.01))
 
 
+def test_step_with_a_hold_gives_the_controls_of_the_hold_midpoint():
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    ref = tv.Reference.builtin("circle")
+    q = np.array([0.1, -0.1, 0.1, 0.05])
+    hold = 0.01
+    w = tracker.step(0.0, q, ref.at(0.0), hold=hold)
+    alpha = tracker.alpha.copy()
+    # by hand: the controls of t predict the car, the angles and the reference h/2 ahead
+    w0, rate0 = tracker.controls(0.0, q, alpha, ref.at(0.0))
+    q_mid = q + hold / 2 * tracker.vehicle.rhs(q, w0)
+    ref_mid = ref.at(hold / 2)  # the circle's body twist is constant: exact
+    w_mid, rate_mid = tracker.controls(hold / 2, q_mid, alpha + rate0 * hold / 2, ref_mid)
+    np.testing.assert_allclose(w, w_mid, rtol=1e-12)
+    tracker.step(hold, q, ref.at(hold), hold=hold)
+    np.testing.assert_allclose(tracker.alpha, alpha + rate_mid * hold, rtol=1e-12)
+
+
+def test_predict_pose_follows_a_constant_body_twist_exactly():
+    for name in ("circle", "line", "still"):
+        ref = tv.Reference.builtin(name)
+        state = ref.at(np.array([1.0, 3.0]))
+        pose, twist = tv.tracking.reference_arrays(state)
+        np.testing.assert_allclose(tv.tracking.predict_pose(pose, twist, 0.37),
+                                   ref.at(np.array([1.37, 3.37])).pose, atol=1e-12)
+        np.testing.assert_allclose(tv.tracking.predict_pose(pose[0], twist[0], 0.37),
+                                   ref.at(1.37).pose, atol=1e-12)
+
+
+def test_the_midpoint_loop_is_tracker_step_with_a_hold_and_second_order():
+    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    ref = tv.Reference.builtin("circle")
+    q0 = np.array([0.05, -0.05, 0.05, 0.0])
+    alpha0 = tracker.initial_alpha_for(ref, q0)
+    res = tv.simulate(tracker, ref, q0, 0.5, rate=100.0, midpoint=True, alpha0=alpha0)
+    tracker.reset(alpha0)
+    states = ref.at(res.t)
+    for i in range(len(res.t)):
+        w = tracker.step(res.t[i], res.q[i], states.as_array()[i], hold=0.01)
+        np.testing.assert_allclose(w, res.commanded[i], rtol=1e-9, atol=1e-12)
+    # against the continuous loop: halving the period quarters the midpoint loop's error
+    # and only halves the plain one's
+    exact = tv.simulate(tracker, ref, q0, 1.0, alpha0=alpha0).q[-1]
+    err = {(rate, mid): np.abs(tv.simulate(tracker, ref, q0, 1.0, rate=rate, midpoint=mid,
+                                           alpha0=alpha0).q[-1] - exact).max()
+           for rate in (100.0, 200.0) for mid in (False, True)}
+    assert err[100.0, True] / err[200.0, True] > 3.0
+    assert err[100.0, False] / err[200.0, False] < 2.5
+    assert err[200.0, True] < 0.2 * err[200.0, False]
+
+
 def test_result_csv_round_trip(tmp_path):
     tracker = tv.Tracker.for_vehicle("car", 0.3)
     res = tv.simulate(tracker, "line", [0.1, -0.1, 0.1, 0.0], 2.0, rate=1000.0)

@@ -268,7 +268,8 @@ def _track(args) -> int:
         if veh.kind not in ("unicycle", "car"):
             raise ParameterError(f"--physics has models of the unicycle and the car, not of "
                                  f"a {veh.kind}")
-        if rate is None:  # the car's tracker needs fast control (README, "physics")
+        if rate is None:  # from the default start, off the reference, the car's transient
+            # saturates its servo: the 1 kHz loop rides it out more often (README, "physics")
             rate = 1000.0 if veh.kind == "car" else 100.0
         result = physics.run(tracker, reference, duration=duration, rate=rate,
                              noise=args.noise,

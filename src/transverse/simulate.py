@@ -5,8 +5,9 @@ tracker uses lives inside the controller only. Two loops:
 
 * continuous (``rate=None``): the closed loop (q, alpha)' is integrated by ``solve_ivp``;
 * sampled-data (``rate`` in Hz): at each sample the tracker computes the controls and the
-  angle rate, both held until the next sample (exactly :meth:`Tracker.step`); the plant is
-  integrated between samples by RK4 with held controls.
+  angle rate, both held until the next sample (exactly :meth:`Tracker.step`; with
+  ``midpoint=True`` those of the hold's midpoint, :meth:`Tracker.held_controls`); the plant
+  is integrated between samples by RK4 with held controls.
 
 A batch of initial configurations (N, dim) runs as arrays, all robots together.
 """
@@ -22,7 +23,6 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from tqdm import tqdm
 
-from . import _components as comp
 from ._validate import as_batch, positive
 from .errors import DomainError, NonFiniteError, ParameterError
 from .tracking import Tracker, reference_arrays
@@ -218,7 +218,7 @@ MAX_SAMPLES = 2e7
 def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
              rate: float | None = None, *, t0: float | None = None, alpha0=None,
              progress: bool = False, rtol: float = 1e-8, atol: float = 1e-10,
-             max_substep: float = 1e-3) -> Result:
+             max_substep: float = 1e-3, midpoint: bool = False) -> Result:
     """Run the closed loop of ``tracker`` and its vehicle following ``reference``.
 
     Parameters
@@ -242,6 +242,11 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
         Tolerances of the continuous loop's solver.
     max_substep : float
         Largest RK4 step between samples of the sampled-data loop, seconds.
+    midpoint : bool
+        Sampled-data loop: compute each sample's controls for the middle of its hold
+        (``Tracker.step(..., hold=1 / rate)``, the explicit midpoint rule) rather than for
+        the sample's time. Second order in the period: a car's tracker keeps to its
+        continuous loop at 100 Hz. Costs two evaluations of the law per sample.
     """
     from .references import Reference
 
@@ -283,7 +288,7 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         t, q, alpha, ref, controls, commanded, control_time = _run(
             tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_substep,
-            progress)
+            progress, midpoint)
     wall = time.perf_counter() - tic
     finite = np.all(np.isfinite(q.reshape(len(t), -1)), axis=1)
     if not finite.all():
@@ -316,7 +321,7 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
 
 
 def _run(tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_substep,
-         progress):
+         progress, midpoint=False):
     veh = tracker.vehicle
     if rate is None:
         t, q, alpha = _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol,
@@ -330,7 +335,8 @@ def _run(tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_
         control_time = None
     else:
         t, q, alpha, controls, commanded, control_time = _sampled(
-            tracker, reference, q0, alpha0, start, duration, rate, max_substep, progress)
+            tracker, reference, q0, alpha0, start, duration, rate, max_substep, progress,
+            midpoint)
         ref = reference.at(t)
     return t, q, alpha, ref, controls, commanded, control_time
 
@@ -369,7 +375,8 @@ def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, pro
     return sol.t, y[..., :d], y[..., d:]
 
 
-def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep, progress):
+def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep, progress,
+             midpoint=False):
     veh = tracker.vehicle
     # never past the duration asked (nor the reference's end): whole periods only
     steps = int(np.floor(duration * rate + 1e-9))
@@ -390,7 +397,11 @@ def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep,
         for i in range(steps + 1):
             # Tracker.step, inlined: the angles advance with the held rate.
             tic = clock()
-            commanded, alpha_dot = tracker._controls(t[i], q, alpha, pose[i], twist[i])
+            if midpoint:
+                commanded, alpha_dot = tracker.held_controls(t[i], q, alpha, pose[i],
+                                                             twist[i], dt)
+            else:
+                commanded, alpha_dot = tracker._controls(t[i], q, alpha, pose[i], twist[i])
             spent += clock() - tic
             w = veh.saturate(commanded)
             Q[i], A[i], W[i], Wc[i] = q, alpha, w, commanded
@@ -405,13 +416,4 @@ def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep,
 
 def _rk4(veh, q, w, h, substeps):
     """RK4 with the controls held, on components (one robot runs on numpy scalars)."""
-    qc, wc = comp.split(q), comp.split(w)
-    f = veh._rhs
-    for _ in range(substeps):
-        k1 = f(qc, wc)
-        k2 = f(tuple(a + h / 2 * b for a, b in zip(qc, k1, strict=True)), wc)
-        k3 = f(tuple(a + h / 2 * b for a, b in zip(qc, k2, strict=True)), wc)
-        k4 = f(tuple(a + h * b for a, b in zip(qc, k3, strict=True)), wc)
-        qc = tuple(a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
-                   for a, b1, b2, b3, b4 in zip(qc, k1, k2, k3, k4, strict=True))
-    return comp.join(qc)
+    return veh.advance(q, w, h, substeps)

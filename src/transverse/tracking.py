@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
+import sympy as sp
 from scipy.optimize import brentq
 
 from . import _components as comp
@@ -35,7 +36,7 @@ from .references import body_twist
 from .vehicles import Vehicle, make_vehicle
 from .vehicles.chart import Chart
 
-__all__ = ["ChartTracker", "SE2Tracker", "Tracker", "reference_arrays"]
+__all__ = ["ChartTracker", "SE2Tracker", "Tracker", "predict_pose", "reference_arrays"]
 
 
 def reference_arrays(ref) -> tuple[np.ndarray, np.ndarray]:
@@ -49,8 +50,43 @@ def reference_arrays(ref) -> tuple[np.ndarray, np.ndarray]:
         pose, vel = np.asarray(ref.pose, dtype=float), np.asarray(ref.velocity, dtype=float)
     else:
         arr = as_batch(ref, 6, "reference state (x, y, theta, vx, vy, omega)")
+        if arr.ndim == 1:  # one state (a control loop's sample): plain floats
+            _, _, th, vx, vy, om = arr.tolist()
+            c, s = math.cos(th), math.sin(th)
+            return arr[:3], np.array((c * vx + s * vy, c * vy - s * vx, om))
         pose, vel = arr[..., :3], arr[..., 3:]
     return pose, body_twist(pose, vel)
+
+
+def predict_pose(pose, twist, h: float):
+    """The pose (..., 3) reached from ``pose`` in h seconds with the body twist held.
+
+    The exponential of SE(2): with (a, b, omega) the body twist, the displacement in the
+    starting frame is (a S - b C, a C + b S), S = sin(omega h) / omega,
+    C = (1 - cos(omega h)) / omega (their limits h and omega h^2 / 2 as omega -> 0).
+    """
+    pose = np.asarray(pose, dtype=float)
+    twist = np.asarray(twist, dtype=float)
+    if pose.ndim == 1 and twist.ndim == 1:  # one robot: plain floats
+        (x, y, th), (a, b, om) = pose.tolist(), twist.tolist()
+        wh = om * h
+        if abs(wh) < 1e-4:
+            S, C = h * (1 - wh * wh / 6), h * wh / 2 * (1 - wh * wh / 12)
+        else:
+            S, C = math.sin(wh) / om, (1 - math.cos(wh)) / om
+        c, s = math.cos(th), math.sin(th)
+        dx, dy = a * S - b * C, a * C + b * S
+        return np.array((x + c * dx - s * dy, y + s * dx + c * dy, th + wh))
+    x, y, th = comp.split(pose)
+    a, b, om = comp.split(twist)
+    wh = om * h
+    small = np.abs(wh) < 1e-4
+    safe = np.where(small, 1.0, om)
+    S = np.where(small, h * (1 - wh * wh / 6), np.sin(wh) / safe)
+    C = np.where(small, h * wh / 2 * (1 - wh * wh / 12), (1 - np.cos(wh)) / safe)
+    c, s = np.cos(th), np.sin(th)
+    dx, dy = a * S - b * C, a * C + b * S
+    return comp.join((x + c * dx - s * dy, y + s * dx + c * dy, th + wh))
 
 
 @dataclass(frozen=True)
@@ -172,12 +208,25 @@ class Tracker:
     def _controls(self, t, q, alpha, pose, twist):
         raise NotImplementedError
 
-    def step(self, t: float, q, ref) -> np.ndarray:
+    def step(self, t: float, q, ref, hold: float | None = None) -> np.ndarray:
         """One sampled-data control step: the controls to hold until the next call.
 
         The angles alpha are the controller's state: they advance with the rate computed at
         the previous call, over the time elapsed since it (exact for a held rate). The first
-        call chooses them by :meth:`initial_alpha`.
+        call chooses them by :meth:`initial_alpha` (unless :meth:`reset` set them).
+
+        Parameters
+        ----------
+        t : float
+            Time of the sample.
+        q : array (..., dim)
+            The measured configuration.
+        ref : ReferenceState or array (..., 6)
+            The reference at t (see :func:`reference_arrays`).
+        hold : float, optional
+            Seconds the controls will be held. Given, the controls and the angle rate are
+            those of the hold's midpoint (:meth:`held_controls`: explicit midpoint rule, second
+            order in the period); None, those of time t (first order).
         """
         q = as_batch(q, self.vehicle.dim, "configuration q")
         pose, twist = reference_arrays(ref)
@@ -194,9 +243,45 @@ class Tracker:
         if self.alpha.shape[:-1] != q.shape[:-1]:
             raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
                              f"{self.alpha.shape[:-1]}; call reset() between runs")
-        w, self._alpha_dot = self._controls(float(t), q, self.alpha, pose, twist)
+        if hold is None:
+            w, self._alpha_dot = self._controls(float(t), q, self.alpha, pose, twist)
+        else:
+            w, self._alpha_dot = self.held_controls(float(t), q, self.alpha, pose, twist,
+                                                    positive(hold, "hold"))
         self._last_t = float(t)
         return w
+
+    def held_controls(self, t, q, alpha, pose, twist, hold: float):
+        """Controls to hold over [t, t + hold] and the angle rate to advance alpha with.
+
+        The explicit midpoint rule on the closed loop: the controls of time t predict the
+        vehicle (an Euler step of its own kinematics, from the configuration q in the world
+        frame), the angles and the reference (its body twist held) half a period ahead, and the
+        controls and angle rate there are the ones returned. The sampled loop then follows
+        the continuous one to second order in the period instead of first, which is what
+        keeps a car's fast angles on track at 100 Hz. No input checks (the hot path).
+
+        Parameters
+        ----------
+        t : float
+        q : (..., dim) array
+        alpha : (..., n_angles) array
+        pose, twist : (..., 3) arrays
+            The reference's pose and body twist at t (:func:`reference_arrays`).
+        hold : float
+            The period, seconds.
+        """
+        w0, rate0 = self._controls(t, q, alpha, pose, twist)
+        h = 0.5 * hold
+        veh = self.vehicle
+        w0 = veh.saturate(w0)
+        if q.ndim == 1:  # the midpoint rule's Euler half step (one robot: on floats)
+            q_mid = q + h * np.array(veh._rhs(tuple(q.tolist()), tuple(w0.tolist())),
+                                     dtype=float)
+        else:
+            q_mid = q + h * veh.rhs(q, w0)
+        return self._controls(t + h, q_mid, alpha + rate0 * h, predict_pose(pose, twist, h),
+                              twist)
 
     def reset(self, alpha=None) -> None:
         """Forget the controller's state; the next :meth:`step` starts from ``alpha``."""
@@ -221,6 +306,92 @@ class Tracker:
                                    grid[None], slice(i, i + chunk))
             best[i:i + chunk] = grid[np.argmin(err, axis=1)]
         return best.reshape(*batch, self.n_angles)
+
+    def initial_alpha_for(self, reference, q, t0: float | None = None, *,
+                          horizon: float = 2.0, period: float = 0.02,
+                          spread: float = 1e-3) -> np.ndarray:
+        """Angles to start one robot on ``reference`` from q, chosen by a short look-ahead.
+
+        :meth:`initial_alpha` takes the grid point of least initial error; on a symmetric
+        start (the robot on the reference) several points tie, and they differ in what
+        follows. The angles of the closed loop move on the torus towards a stable state of
+        the reference's motion (a car driving forward settles behind the reference point,
+        as a trailer would), and from some starts they first travel far and fast: a car's
+        kinematic tracker can ask for 10 times the steering rate it needs from another
+        start of the same initial error. Here the
+        candidates are the grid's local minima of the initial error; from each, and from
+        it moved by +-``spread`` on each angle (so that an unstable state shows), the
+        tracker's own kinematic closed loop runs for ``horizon`` seconds on the reference
+        (midpoint rule, ``period``); the candidate whose largest angle rate is smallest
+        wins, the one with least initial error among those within 10 % of it.
+
+        Calls :meth:`start` (the funnel) at t0. For a robot's physics run, where the
+        controller may start in any state: the error bound after the transient is the same
+        for every start.
+
+        Parameters
+        ----------
+        reference : Reference
+        q : (dim,) array
+            The robot's configuration at t0.
+        t0 : float, optional
+            Default the reference's start.
+        horizon, period, spread : float
+            Look-ahead seconds, its control period, the perturbation (rad).
+
+        Returns
+        -------
+        (n_angles,) array
+        """
+        q = as_batch(q, self.vehicle.dim, "configuration q")
+        if q.ndim != 1:
+            raise ShapeError(f"initial_alpha_for chooses for one robot: q must be "
+                             f"({self.vehicle.dim},), got shape {q.shape}")
+        t0 = float(reference.t0 if t0 is None else t0)
+        pose0, _ = reference_arrays(reference.at(t0))
+        self.start(t0, q, pose0)
+        k = self.n_angles
+        if k == 0:
+            return self.initial_alpha(q, pose0)
+        per_axis = default_points_per_axis(k, 1024)
+        grid = torus_grid(k, per_axis)
+        cost = self._alpha_cost(q[None, None, :], pose0[None, None, :], grid[None],
+                                slice(0, 1))[0]
+        table = cost.reshape((per_axis,) * k)
+        minimum = np.ones(table.shape, dtype=bool)
+        for axis in range(k):
+            minimum &= (table <= np.roll(table, 1, axis)) & (table <= np.roll(table, -1, axis))
+        found = np.flatnonzero(minimum.reshape(-1))
+        found = found[np.argsort(cost[found], kind="stable")][:8]
+        if len(found) == 1:
+            return grid[found[0]].copy()
+        candidates = grid[found]
+        shifts = np.concatenate([np.zeros((1, k)), spread * np.eye(k), -spread * np.eye(k)])
+        alpha = (shifts[:, None, :] + candidates[None]).reshape(-1, k)
+        batch = len(alpha)
+        qb = np.broadcast_to(q, (batch, q.shape[-1])).copy()
+        end = t0 + horizon
+        if reference.duration is not None:
+            end = min(end, float(reference.t_end))
+        steps = max(1, int((end - t0) / period))
+        times = t0 + np.arange(steps) * period
+        pose, twist = reference_arrays(reference.at(times))
+        peak = np.zeros(batch)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            for i in range(steps):
+                p = np.broadcast_to(pose[i], (batch, 3))
+                tw = np.broadcast_to(twist[i], (batch, 3))
+                w, rate = self.held_controls(times[i], qb, alpha, p, tw, period)
+                qb = self.vehicle.advance(qb, self.vehicle.saturate(w), period / 2, 2)
+                alpha = alpha + rate * period
+                fast = np.max(np.abs(rate), axis=-1)
+                ok = (np.isfinite(fast) & np.all(np.isfinite(qb), axis=-1)
+                      & self.in_domain(qb, predict_pose(p, tw, period)))
+                peak = np.where(ok, np.maximum(peak, fast), np.inf)
+        score = np.max(peak.reshape(len(shifts), len(found)), axis=0)
+        best = int(np.argmax(score <= 1.1 * np.min(score))) if np.isfinite(
+            np.min(score)) else 0
+        return candidates[best].copy()
 
     def _alpha_cost(self, q, pose, alpha, rows):
         """Squared initial error for the robots ``rows`` of the flattened batch."""
@@ -292,6 +463,7 @@ class ChartTracker(Tracker):
         self._exponent_pairs = list(zip(*(e.tolist() for e in self._exponents), strict=True))
         self._log_target = tuple(np.log([self.eps, self.eps * self.eta]).tolist())
         self.funnel = None
+        self._float_path = None  # built on first use: (unit f on floats, headings) or False
         super().__init__()
 
     def start(self, t, q, ref_pose):
@@ -380,6 +552,11 @@ class ChartTracker(Tracker):
         return self.law.components_for(value, jac, x, g0, f_dot)
 
     def _controls(self, t, q, alpha, pose, twist):
+        if (q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and twist.ndim == 1
+                and np.ndim(t) == 0 and self._float_path is not False):
+            out = self._controls_floats(float(t), q, alpha, pose, twist)
+            if out is not None:
+                return out
         q_rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
         x, N, g0 = self.chart.terms(q_rel, comp.split(twist))
         u1, u2, *alpha_dot = self._law(t, x, comp.split(alpha), g0)
@@ -387,6 +564,89 @@ class ChartTracker(Tracker):
         det = n11 * n22 - n12 * n21
         w = comp.join(((n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det))
         return w, comp.join(alpha_dot)
+
+    def _controls_floats(self, t, q, alpha, pose, twist):
+        """:meth:`_controls` for one robot on Python floats: the chart, f and law (17) in
+        one pass, the same arithmetic as the array path up to rounding, ~5x cheaper (the
+        hot path of a control loop). For K = -gain I, e^{A x1} K e^{-A x1} = K, so (17)'s
+        bracket is -gain x~ + g0_1 A x~ - g0 (+ df/dt). None where it does not apply (a
+        float overflow or division by zero, which the array path turns into inf/nan; more
+        than two angles), and the array path runs instead.
+        """
+        if self._float_path is None:
+            self._float_path = self._float_kernel()
+            if self._float_path is False:
+                return None
+        unit_fn, heading_indices = self._float_path
+        n, k = self.chart.n, self.n_angles
+        qf, (xr, yr, thr) = q.tolist(), pose.tolist()
+        c, s = math.cos(thr), math.sin(thr)
+        dx, dy = qf[0] - xr, qf[1] - yr
+        qf[0], qf[1] = c * dx + s * dy, c * dy - s * dx
+        for i in heading_indices:
+            qf[i] = (qf[i] - thr + math.pi) % (2 * math.pi) - math.pi
+        try:
+            terms = self.chart.terms_floats(qf, twist.tolist())
+            if terms is None:
+                self._float_path = False
+                return None
+            x, (n11, n12, n21, n22), g0 = terms
+            flat = unit_fn(*alpha.tolist())
+            scale, f_dot, shrinking = self.f._scale_list, None, False
+            if self.funnel is not None:
+                t0, (dA, dB) = self.funnel
+                if not (isinstance(dA, float) and isinstance(dB, float)):
+                    return None  # a batch's funnel
+                phi = math.exp(-self.funnel_rate * max(t - t0, 0.0))
+                # as _funnel_closed: once the tube is the target one to rounding, f is fixed
+                shrinking = not (t > t0 and phi * max(abs(dA), abs(dB)) < 1e-15)
+            if shrinking:
+                A, B = self._log_target[0] + dA * phi, self._log_target[1] + dB * phi
+                rA, rB = -self.funnel_rate * phi * dA, -self.funnel_rate * phi * dB
+                scale = [math.exp(pk * A + qk * B) for pk, qk in self._exponent_pairs]
+                f_dot = [flat[i] * scale[i] * (pk * rA + qk * rB)
+                         for i, (pk, qk) in enumerate(self._exponent_pairs)]
+            value = [flat[i] * scale[i] for i in range(n)]
+            g = self._gain
+            xt = [x[i] - value[i] for i in range(n)]
+            rhs = [-g * xt[0] - g0[0], -g * xt[1] - g0[1]]
+            rhs += [-g * xt[i] - g0[i] + g0[0] * xt[i - 1] for i in range(2, n)]
+            if f_dot is not None:
+                rhs = [r + d for r, d in zip(rhs, f_dot, strict=True)]
+            # solve_chain_components, unrolled for one or two angles: rows 3..n of H give
+            # the angle rates, rows 1 and 2 then u1 and u2 (J the rows of df/dalpha)
+            v1, r0 = value[1], rhs[0]
+            if k == 1:
+                J0, J1, J2 = (flat[n + i] * scale[i] for i in range(3))
+                ad = ((rhs[2] - v1 * r0) / (v1 * J0 - J2),)
+                u1, u2 = r0 + J0 * ad[0], rhs[1] + J1 * ad[0]
+            else:
+                J00, J01, J10, J11, J20, J21, J30, J31 = (
+                    flat[n + 2 * i + j] * scale[i] for i in range(4) for j in range(2))
+                v2 = value[2]
+                M00, M01 = v1 * J00 - J20, v1 * J01 - J21
+                M10, M11 = v2 * J00 - J30, v2 * J01 - J31
+                b0, b1 = rhs[2] - v1 * r0, rhs[3] - v2 * r0
+                det = M00 * M11 - M01 * M10
+                ad = ((M11 * b0 - M01 * b1) / det, (M00 * b1 - M10 * b0) / det)
+                u1 = r0 + J00 * ad[0] + J01 * ad[1]
+                u2 = rhs[1] + J10 * ad[0] + J11 * ad[1]
+            det = n11 * n22 - n12 * n21
+            w = ((n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det)
+        except (ArithmeticError, ValueError):
+            return None
+        return np.array(w), np.array(ad)
+
+    def _float_kernel(self):
+        """(f's float function, heading indices) for :meth:`_controls_floats`, or False."""
+        K = self.law.K
+        if self.n_angles not in (1, 2) or not np.array_equal(K, K[0, 0] * np.eye(len(K))):
+            return False
+        if self.chart._terms_math is None:
+            return False
+        fn = _unit_float_fn(self._unit.mu, self._unit.construction)
+        self._gain = -float(K[0, 0])
+        return fn, tuple(self.vehicle.heading_indices)
 
     def _alpha_cost(self, q, pose, alpha, rows):
         x = self.chart.phi(self.vehicle.relative(q, pose))
@@ -514,6 +774,19 @@ class SE2Tracker(Tracker):
                 "k2": self.gain, "tube_radius": self.tube.position_radius,
                 "tube_heading_bound": self.tube.heading_bound,
                 "tube_fraction": self.tube_fraction}
+
+
+@cache
+def _unit_float_fn(mu: tuple[float, ...], construction: str):
+    """The unit chain function's value and Jacobian on Python floats.
+
+    ``fn(a_3..a_n) -> [f_1..f_n, df_1/da_3, ...]`` (Jacobian row-major), lambdified with
+    ``math`` from the function's exact symbolic form, common subexpressions shared.
+    """
+    unit = chain_transverse_function(len(mu) + 2, 1.0, mu=mu, construction=construction)
+    f, angles = unit.symbolic()
+    jac = f.jacobian(sp.Matrix(angles))
+    return sp.lambdify(list(angles), [*f, *jac], modules="math", cse=True)
 
 
 def _angle_bound(value, name: str) -> float:

@@ -2,10 +2,17 @@
 
 At each control sample the loop hands the tracker a measurement of the configuration
 (the simulator's, plus Gaussian noise, taken ``measurement_delay`` earlier), calls
-:meth:`Tracker.step`, turns the controls into actuator setpoints and has them take effect
+:meth:`Tracker.step` (by default with the hold, so that the controls are those of the
+period's midpoint), turns the controls into actuator setpoints and has them take effect
 ``control_delay`` later; in between, MuJoCo steps on its own (``mj_step`` with ``nstep``,
 so the physics costs no Python per step). Measurement samples, control samples and command
 arrivals are events on the grid of physics steps; the loop steps from one event to the next.
+
+Before the physics, the tracker's own kinematic loop runs on the reference (its vehicle
+model, no physics): if after its transient it asks for more than the model's actuators
+give (:data:`DEMAND_MARGIN` times), the reference is refused with the figures, rather than
+run into saturation. The controller's initial angles are chosen by
+:meth:`Tracker.initial_alpha_for` on the first measurement.
 
 Saturation is the simulator's: setpoints go to MuJoCo unclipped, which clamps them to each
 actuator's ``ctrlrange``, and motor torques are limited by ``forcerange``. The kinematic
@@ -22,9 +29,9 @@ import mujoco
 import numpy as np
 
 from .._validate import as_batch, positive
-from ..errors import DomainError, NonFiniteError, ParameterError
+from ..errors import DomainError, NonFiniteError, ParameterError, TransverseError
 from ..references import Reference
-from ..simulate import TrackingErrors
+from ..simulate import TrackingErrors, simulate
 from ..tracking import Tracker, reference_arrays
 from .model import load_model, model_path
 from .result import PhysicsResult
@@ -38,13 +45,21 @@ SETTLE_TIME = 0.1
 HEADING_NOISE_PER_METRE = 1 / 0.5
 """Default heading noise (rad) per metre of position noise: noise / 0.5 m."""
 
+DEMAND_MARGIN = 1.5
+"""A reference is refused when the tracker's kinematic loop asks, after its transient, for
+more than this multiple of an actuator's limit (speed, steering rate or angle, wheel rim
+speed). Up to it, saturation in the simulator only slows the tracking down a little."""
+
+KINEMATIC_RATE = 100.0
+"""Hz, the highest control rate of the kinematic check (midpoint rule)."""
+
 
 def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "auto",
         duration: float | None = None, rate: float = 100.0, *,
         physics_rate: float = 1000.0, noise: float = 0.0, heading_noise: float | None = None,
         steer_noise: float = 0.0, measurement_delay: float = 0.0, control_delay: float = 0.0,
-        friction: float = 1.0, seed: int = 0, q0=None, t0: float | None = None
-        ) -> PhysicsResult:
+        friction: float = 1.0, seed: int = 0, q0=None, t0: float | None = None,
+        alpha0=None, midpoint: bool = True, check_demand: bool = True) -> PhysicsResult:
     """Run ``tracker`` on a MuJoCo robot following ``reference``.
 
     Parameters
@@ -81,6 +96,15 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
         Initial configuration; default the reference's initial pose (steer 0 for a car).
     t0 : float, optional
         Start time; default the reference's start.
+    alpha0 : array, optional
+        The controller's initial angles; default :meth:`Tracker.initial_alpha_for` on the
+        first measurement.
+    midpoint : bool
+        Compute each sample's controls for the middle of its hold (``Tracker.step`` with
+        ``hold=1 / rate``); False for those of the sample's time.
+    check_demand : bool
+        Run the tracker's kinematic loop first and refuse a reference it cannot follow
+        within the model's actuator limits (see :data:`DEMAND_MARGIN`).
 
     Returns
     -------
@@ -91,8 +115,10 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
     InputFileError
         The model file is missing, does not compile, or lacks an element the loop needs.
     ParameterError
-        Bad settings, a model whose dimensions differ from the tracker's vehicle, or a
-        reference faster than the model's motors can go.
+        Bad settings, a model whose dimensions differ from the tracker's vehicle, a
+        reference faster than the model's motors can go, or one for which the tracker, on
+        its kinematic model, asks for more than the actuators give after its transient (a
+        car asked to move sideways within a tight tube).
     DomainError
         A chart tracker's measured configuration left its chart (heading error pi/2).
     NonFiniteError
@@ -138,6 +164,13 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
         raise ParameterError(f"the physics loop runs one robot: q0 must be ({veh.dim},), "
                              f"got shape {q0.shape}")
     tracker.check_initial(q0, pose[0])
+    kinematic = (_kinematic_check(tracker, reference, robot, q0, start, duration, rate)
+                 if check_demand else None)
+    if alpha0 is not None:
+        alpha0 = as_batch(alpha0, tracker.n_angles, "alpha0").copy()
+        if alpha0.ndim != 1:
+            raise ParameterError(f"alpha0 must be ({tracker.n_angles},), got shape "
+                                 f"{alpha0.shape}")
     tracker.reset()
 
     data = mujoco.MjData(mj_model)
@@ -146,11 +179,17 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
     rng = np.random.default_rng(seed)
 
     tic = time.perf_counter()
+    if alpha0 is None:
+        def first(q):
+            return tracker.initial_alpha_for(reference, q, start)
+    else:
+        def first(q):
+            return alpha0
     rec = _loop(tracker, robot, mj_model, data, t, ref_rows, pose, n, M, D, sigma, rng,
-                float(q0[2]))
+                float(q0[2]), first, 1.0 / rate if midpoint else None)
     q = robot.configurations(rec["qpos"], float(q0[2]))
     achieved, slip, lateral = robot.motion(rec["qpos"], rec["qvel"])
-    wall = time.perf_counter() - tic
+    wall = time.perf_counter() - tic - rec["setup_time"]
 
     finite = np.all(np.isfinite(rec["qpos"]), axis=1) & np.all(np.isfinite(rec["qvel"]), axis=1)
     if not finite.all():
@@ -161,7 +200,8 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
     settings = {"model": robot.describe(), "physics_rate": physics_rate,
                 "noise": sigma.tolist(), "measurement_delay": M / physics_rate,
                 "control_delay": D / physics_rate, "friction_scale": float(friction),
-                "seed": seed, "reference_demand": demand}
+                "seed": seed, "reference_demand": demand, "midpoint": bool(midpoint),
+                "kinematic_demand": kinematic}
     return PhysicsResult(
         t=t, q=q, controls=robot.delivered(rec["ctrl"]), reference=ref, alpha=rec["alpha"],
         errors=TrackingErrors(pos_err, head_err), tracked=veh.tracked_pose(q),
@@ -175,8 +215,12 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
         physics=settings)
 
 
-def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, heading):
+def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, heading,
+          first, hold):
     """Step from event to event; returns the recorded rows.
+
+    ``first(q)`` gives the controller's initial angles from the first measurement; ``hold``
+    is passed to :meth:`Tracker.step`.
 
     Per control step only the tracker and a few copies run in Python; configurations,
     velocities and slip are computed afterwards from the copied ``qpos`` / ``qvel``.
@@ -194,7 +238,7 @@ def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, h
     noisy = bool(np.any(sigma > 0))
     pending, commands = [], []
     mi = ci = ai = 0
-    clock, spent = time.perf_counter, 0.0
+    clock, spent, setup = time.perf_counter, 0.0, 0.0
     s = 0
     while True:
         while mi <= K and measure_at[mi] == s:
@@ -207,8 +251,12 @@ def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, h
         control = ci <= K and control_at[ci] == s
         if control:
             measured[ci] = pending[ci]
+            if ci == 0:  # the controller's one-off start, not part of the loop's rate
+                tic = clock()
+                tracker.reset(first(measured[0]))
+                setup = clock() - tic
             tic = clock()
-            w = tracker.step(t[ci], measured[ci], ref_rows[ci])
+            w = tracker.step(t[ci], measured[ci], ref_rows[ci], hold)
             spent += clock() - tic
             if not (math.isfinite(w[0]) and math.isfinite(w[1])):
                 _check_domain(tracker, measured[:ci + 1], pose[:ci + 1], t, force[:ci], robot)
@@ -233,7 +281,35 @@ def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, h
         mujoco.mj_step(model, data, nstep=step_to - s)
         s = step_to
     return {"qpos": qpos, "qvel": qvel, "force": force, "ctrl": ctrl, "measured": measured,
-            "commanded": commanded, "alpha": alpha, "control_time": spent / (K + 1)}
+            "commanded": commanded, "alpha": alpha, "control_time": spent / (K + 1),
+            "setup_time": setup}
+
+
+def _kinematic_check(tracker, reference, robot, q0, start, duration, rate) -> dict:
+    """The tracker's kinematic loop on the reference; raise if it outruns the actuators.
+
+    Returns the peaks of :meth:`Robot.demand` after its transient (fractions of the limits).
+    """
+    name = reference.name
+    alpha0 = tracker.initial_alpha_for(reference, q0, start)
+    try:
+        kin = simulate(tracker, reference, q0, duration, rate=min(rate, KINEMATIC_RATE),
+                       t0=start, alpha0=alpha0, midpoint=True)
+    except TransverseError as exc:
+        raise ParameterError(f"reference {name!r} is out of the {tracker.name} tracker's reach "
+                             f"even on its kinematic model ({exc}); the robot cannot follow "
+                             f"it") from None
+    settled = kin.t[0] + kin.metrics()["transient_time"]
+    after = kin.t >= settled
+    peaks = {k: float(np.max(v)) for k, v in robot.demand(kin.q[after],
+                                                          kin.commanded[after]).items()}
+    if max(peaks.values()) > DEMAND_MARGIN:
+        raise ParameterError(
+            f"reference {name!r} is beyond what {robot.path.name} can do for the "
+            f"{tracker.name} tracker at precision {tracker.precision:g} m: on its kinematic "
+            f"model, after its transient (t >= {settled:.3g} s), it asks for "
+            f"{robot.demand_text(peaks)}; a larger precision or a slower reference asks less")
+    return peaks
 
 
 def _check_domain(tracker, measured, pose, t, force, robot) -> None:

@@ -188,6 +188,15 @@ class Robot:
         """
         raise NotImplementedError
 
+    def demand(self, q: np.ndarray, w: np.ndarray) -> dict[str, np.ndarray]:
+        """What the vehicle's motion q (T, dim) with controls w (T, m) asks of the actuators,
+        as fractions of their limits (1 = at the limit), by actuator quantity."""
+        raise NotImplementedError
+
+    def demand_text(self, peaks: dict[str, float]) -> str:
+        """The peaks of :meth:`demand` (fractions) in words and units, against the limits."""
+        raise NotImplementedError
+
     def describe(self) -> dict:
         """Model parameters, for ``metrics.json``."""
         m = self.model
@@ -247,6 +256,14 @@ class DiffDriveRobot(Robot):
                 f"rate {turn_rate[k]:.3g} rad/s) but the motors top out at "
                 f"{self.top_speed:.3g} m/s ({self._wmax:g} rad/s x {self.radius:g} m)")
         return float(need[k] / self.top_speed)
+
+    def demand(self, q, w):
+        rim = np.abs(w[:, 0]) + np.abs(w[:, 1]) * self.track / 2
+        return {"wheel rim speed": rim / self.top_speed}
+
+    def demand_text(self, peaks):
+        return (f"a wheel rim speed of {peaks['wheel rim speed'] * self.top_speed:.3g} m/s "
+                f"(the motors give {self.top_speed:.3g} m/s)")
 
     def describe(self):
         m = self.model
@@ -328,6 +345,18 @@ class CarRobot(Robot):
                 f"moves at {speed[k]:.3g} m/s but the drive tops out at {self.top_speed:.3g} "
                 f"m/s ({self._wmax:g} rad/s x {self.radius:g} m)")
         return float(speed[k] / self.top_speed)
+
+    def demand(self, q, w):
+        return {"speed": np.abs(w[:, 0]) / self.top_speed,
+                "steering rate": np.abs(w[:, 1]) / self.max_steer_rate,
+                "steering angle": np.abs(q[:, 3]) / self.max_steer}
+
+    def demand_text(self, peaks):
+        return (f"{peaks['speed'] * self.top_speed:.3g} m/s, "
+                f"{peaks['steering rate'] * self.max_steer_rate:.3g} rad/s of steering rate "
+                f"and {peaks['steering angle'] * self.max_steer:.3g} rad of steering (the "
+                f"model gives {self.top_speed:.3g} m/s, {self.max_steer_rate:g} rad/s and "
+                f"{self.max_steer:g} rad)")
 
     def describe(self):
         m = self.model

@@ -3,7 +3,10 @@
 For each vehicle and reference, the physics loop runs at nominal settings and then with one
 factor changed at a time (noise, a delay, low friction); each row gives the largest
 position error after the transient, as a multiple of the precision the tracker guarantees
-for the kinematic model, next to the same figure for the kinematic simulation.
+for the kinematic model, next to the same figure for the kinematic simulation (the same
+sampled-data loop: rate, midpoint rule and initial angles, on the vehicle's kinematics).
+A reference the robot cannot follow within its actuators is refused once, for every
+condition (see :func:`~transverse.physics.run`).
 """
 
 from __future__ import annotations
@@ -13,7 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import TransverseError
+from ..errors import ParameterError, TransverseError
+from ..references import Reference
 from ..simulate import simulate
 from ..tracking import Tracker
 from .loop import run
@@ -48,7 +52,7 @@ low friction."""
 
 
 def robustness_table(vehicles: Sequence[tuple[str, float, float]] = (
-                         ("unicycle", 0.2, 100.0), ("car", 0.3, 1000.0)),
+                         ("unicycle", 0.2, 100.0), ("car", 0.3, 100.0)),
                      references: Sequence[str] = ("still", "circle", "sideways",
                                                   "stop-and-go"),
                      conditions: Sequence[Condition] = CONDITIONS, *,
@@ -80,20 +84,28 @@ def robustness_table(vehicles: Sequence[tuple[str, float, float]] = (
     for kind, precision, rate in vehicles:
         for ref in references:
             tracker = Tracker.for_vehicle(kind, precision)
+            q0 = _start(tracker, ref)
             try:
-                kin = simulate(tracker, ref, _start(tracker, ref), duration, rate=rate)
+                kin = simulate(tracker, ref, q0, duration, rate=rate, midpoint=True,
+                               alpha0=tracker.initial_alpha_for(Reference.builtin(ref), q0))
                 kin_error = kin.metrics(transient)["max_position_error"]
             except TransverseError:  # the kinematic loop too can fail at a low rate
                 kin_error = np.nan
-            for cond in conditions:
+            refused = None
+            for i, cond in enumerate(conditions):
                 tracker = Tracker.for_vehicle(kind, precision)
                 row = {"vehicle": kind, "reference": ref, "condition": cond.label,
                        "precision": precision, "rate": rate, "kinematic_error": kin_error,
                        "kinematic_ratio": kin_error / precision, "failure": None}
                 try:
+                    if refused:
+                        raise ParameterError(refused)
+                    # the demand check does not depend on the condition: once is enough
                     res = run(tracker, ref, duration=duration, rate=rate, seed=seed,
-                              **cond.settings)
+                              check_demand=i == 0, **cond.settings)
                 except TransverseError as exc:
+                    if i == 0 and isinstance(exc, ParameterError):
+                        refused = str(exc)
                     rows.append({**row, "steady_error": np.nan, "ratio": np.nan,
                                  "holds": False, "saturated": np.nan, "max_slip": np.nan,
                                  "real_time_factor": np.nan, "failure": str(exc)})
@@ -111,8 +123,6 @@ def robustness_table(vehicles: Sequence[tuple[str, float, float]] = (
 
 def _start(tracker: Tracker, reference: str) -> np.ndarray:
     """The kinematic run's start: the reference's initial pose, as the physics loop's."""
-    from ..references import Reference
-
     ref = Reference.builtin(reference)
     q0 = np.zeros(tracker.vehicle.dim)
     q0[:3] = ref.at(ref.t0).pose

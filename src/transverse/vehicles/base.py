@@ -93,6 +93,23 @@ class Vehicle:
     def _rhs(self, q: tuple, w: tuple) -> tuple:
         raise NotImplementedError
 
+    def advance(self, q: np.ndarray, w: np.ndarray, h: float, substeps: int = 1) -> np.ndarray:
+        """q after ``substeps`` RK4 steps of length h with the controls w held, (..., dim).
+
+        On components, so one robot runs on numpy scalars. Not checked; w is used as
+        given (saturate it first for the plant's view).
+        """
+        qc, wc = comp.split(q), comp.split(w)
+        f = self._rhs
+        for _ in range(substeps):
+            k1 = f(qc, wc)
+            k2 = f(tuple(a + h / 2 * b for a, b in zip(qc, k1, strict=True)), wc)
+            k3 = f(tuple(a + h / 2 * b for a, b in zip(qc, k2, strict=True)), wc)
+            k4 = f(tuple(a + h * b for a, b in zip(qc, k3, strict=True)), wc)
+            qc = tuple(a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+                       for a, b1, b2, b3, b4 in zip(qc, k1, k2, k3, k4, strict=True))
+        return comp.join(qc)
+
     def saturate(self, w: np.ndarray) -> np.ndarray:
         """The controls the actuators deliver: ``w`` clipped to :attr:`limits`."""
         if not self.limits:

@@ -92,6 +92,7 @@ class Chart:
         self.input_expr = DB[:2, :]
         self.drift_expr = self.jacobian_expr * frame_motion(vehicle, self.symbols)
         flat = [*self.phi_expr, *self.input_expr, *self.drift_expr]
+        self._flat = flat
         self._terms = sp.lambdify(self.symbols, flat, modules="numpy", cse=True)
         self.domain_exprs = tuple(domain)
         self._domain = [(sp.lambdify(self.symbols, e, modules="numpy"), label)
@@ -105,6 +106,32 @@ class Chart:
     @cached_property
     def _jac(self):
         return lambdify_matrix(self.jacobian_expr, self.symbols)
+
+    @cached_property
+    def _terms_math(self):
+        """:meth:`terms`' expressions on Python floats (``math``), or None if they need
+        functions ``math`` lacks."""
+        try:
+            return sp.lambdify(self.symbols, self._flat, modules="math", cse=True)
+        except Exception:  # any printing failure means: no float path
+            return None
+
+    def terms_floats(self, q_rel, xi_r):
+        """:meth:`terms` for one robot on Python floats: lists of floats.
+
+        Several times cheaper than numpy scalars for a single state. May raise
+        ValueError, ZeroDivisionError or OverflowError where the numpy version would give
+        nan or inf; None if there is no float form (see :attr:`_terms_math`).
+        """
+        fn = self._terms_math
+        if fn is None:
+            return None
+        n = self.n
+        out = fn(*q_rel)
+        a, b, om = xi_r
+        D = out[n + 4:]
+        g0 = [D[3 * i] * a + D[3 * i + 1] * b + D[3 * i + 2] * om for i in range(n)]
+        return out[:n], out[n:n + 4], g0
 
     def phi(self, q_rel) -> np.ndarray:
         """x = Phi(q_rel), shape (..., n)."""
