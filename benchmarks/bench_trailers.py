@@ -3,9 +3,12 @@
 * time to derive the flat-output chart symbolically and lambdify it, per train;
 * us per ``tracker.step`` for one train, and its ratio to the plain unicycle's local chart
   (N = 0);
-* wall time of 20 s of tracking (circle, 1 kHz) where the sampled loop holds.
+* wall time of 20 s of tracking (circle, 1 kHz) where the sampled loop holds;
+* with ``--effort``: control effort against precision for a unicycle with N = 1, 2 trailers
+  on ``still`` and ``sideways`` (N = 1 sampled at 1 kHz, N = 2 continuous: no sampled loop
+  holds it), 10 s runs, effort after t = 5 s.
 
-Usage: python benchmarks/bench_trailers.py [--max-trailers N]
+Usage: python benchmarks/bench_trailers.py [--max-trailers N] [--effort]
 """
 
 from __future__ import annotations
@@ -34,6 +37,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-trailers", type=int, default=2,
                         help="largest N (N = 3 takes minutes to derive; default 2)")
+    parser.add_argument("--effort", action="store_true",
+                        help="also the effort-against-precision table (several minutes)")
     args = parser.parse_args()
     base = step_us(tv.Tracker.for_vehicle("unicycle", 0.3, chart="local"))
     print(f"{'vehicle':<22} {'n':>2} {'derive s':>9} {'us/step':>8} {'ratio':>6} "
@@ -57,6 +62,38 @@ def main() -> None:
                 run = f"fails: {str(err)[:40]}"
             print(f"{kind + f' N={n_trailers}':<22} {tracker.chart.n:>2} {derive:9.2f} "
                   f"{us:8.1f} {us / base:6.2f}  {run}")
+    if args.effort:
+        effort_table()
+
+
+def effort_table() -> None:
+    print()
+    print(f"{'train':<12} {'reference':<9} {'precision':>9} {'loop':>10} {'max err':>8} "
+          f"{'max|v|':>9} {'max|omega|':>11} {'int u^2':>10} {'wall s':>7}")
+    for n_trailers in (1, 2):
+        veh = tv.make_vehicle("unicycle-trailers", hitches=[0.6] * n_trailers)
+        for name in ("still", "sideways"):
+            for precision in (1.0, 0.5, 0.3):
+                tracker = tv.Tracker.for_vehicle(veh, precision)
+                ref = tv.Reference.builtin(name)
+                p0 = ref.at(0.0).pose
+                # the last axle starts 0.1 m off the reference point
+                q0 = np.array([p0[0] + 0.6 * n_trailers + 0.1, p0[1], *[p0[2]] * (1 + n_trailers)])
+                rate = 1000.0 if n_trailers == 1 else None
+                loop = "1 kHz" if rate else "continuous"
+                try:
+                    res = tv.simulate(tracker, ref, q0, 10.0, rate=rate)
+                except tv.TransverseError as err:
+                    print(f"N={n_trailers:<10} {name:<9} {precision:9.2f} {loop:>10} "
+                          f"fails: {str(err)[:50]}")
+                    continue
+                after = res.t >= 5.0
+                u = res.controls[after]
+                energy = float(np.sum(u**2, axis=1).mean() * (res.t[after][-1] - 5.0))
+                print(f"N={n_trailers:<10} {name:<9} {precision:9.2f} {loop:>10} "
+                      f"{res.errors.position[after].max():8.3f} {np.abs(u[:, 0]).max():9.2f} "
+                      f"{np.abs(u[:, 1]).max():11.1f} {energy:10.3g} {res.wall_time:7.1f}",
+                      flush=True)
 
 
 if __name__ == "__main__":
