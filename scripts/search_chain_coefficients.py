@@ -4,9 +4,9 @@ Usage: python scripts/search_chain_coefficients.py [N ...]   (default: 3 4 5 6 7
 
 Entries for dimensions not searched in this run are kept. Each result is certified before it
 is written; a search whose best candidate is not certified is reported and not written.
-For n >= 8 the score is the equilibrated sigma_min (what certify decides on): the raw one,
-~3e-17 there, is still computed exactly but is too flat for the optimiser. n = 8 takes about
-20 minutes on one idle core.
+For n >= 8 the score is the equilibrated sigma_min (what certify decides on), which is how
+the shipped n = 8 entry was found (raw sigma_min ~3e-17 there); n = 8 took 53 minutes on a
+core shared with other jobs.
 """
 
 from __future__ import annotations
