@@ -58,6 +58,7 @@ SPECS = {
     "exact5": (5, [(2, 5), (1, 4), (0, 3)], None),
     "rev5": (5, [(0, 3), (1, 4), (2, 5)], None),
     "exact6": (6, [(3, 6), (2, 5), (1, 4), (0, 3)], None),
+    "exact7": (7, [(4, 7), (3, 6), (2, 5), (1, 4), (0, 3)], None),
     "rev6": (6, [(0, 3), (1, 4), (2, 5), (3, 6)], None),
     # n_bar > n: one extra factor (4 angles for n = 5)
     "x5_e3": (5, [(2, 5), (1, 4), (0, 3), (3, 3)], None),
@@ -78,7 +79,7 @@ if __name__ == "__main__":
                for _, l in spec]
     t = time.time()
     k = max(i for i, _ in spec) + 1
-    p = {2: 40, 3: 12, 4: 8, 5: 6, 6: 5}[k]
+    p = {2: 40, 3: 12, 4: 8, 5: 7, 6: 5}[k]
     x, fun = search(spec, np.log(mu0), n, True, p, kind)
     print(name, kind, "mu", np.exp(x).round(5), "score", fun, round(time.time() - t), "s")
     f, k = unit(spec, x, n, True, 2 * p)
