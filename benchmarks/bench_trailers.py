@@ -5,8 +5,8 @@
   (N = 0);
 * wall time of 20 s of tracking (circle, 1 kHz) where the sampled loop holds;
 * with ``--effort``: control effort against precision for a unicycle with N = 1, 2 trailers
-  on ``still`` and ``sideways`` (N = 1 sampled at 1 kHz, N = 2 continuous: no sampled loop
-  holds it), 10 s runs, effort after t = 5 s.
+  on ``still`` and ``sideways``, in the fastest loop that holds (sampled at 1 kHz, else
+  5 kHz, else continuous), 10 s runs, effort after t = 5 s.
 
 Usage: python benchmarks/bench_trailers.py [--max-trailers N] [--effort]
 """
@@ -79,13 +79,17 @@ def effort_table() -> None:
                 p0 = ref.at(0.0).pose
                 # the last axle starts 0.1 m off the reference point
                 q0 = np.array([p0[0] + 0.6 * n_trailers + 0.1, p0[1], *[p0[2]] * (1 + n_trailers)])
-                rate = 1000.0 if n_trailers == 1 else None
-                loop = "1 kHz" if rate else "continuous"
-                try:
-                    res = tv.simulate(tracker, ref, q0, 10.0, rate=rate)
-                except tv.TransverseError as err:
+                # the fastest loop that holds: sampled at 1 kHz, 5 kHz, else continuous
+                for rate in (1000.0, 5000.0, None):
+                    loop = f"{rate / 1000:g} kHz" if rate else "continuous"
+                    try:
+                        res = tv.simulate(tracker, ref, q0, 10.0, rate=rate)
+                        break
+                    except tv.TransverseError as err:
+                        failure = err
+                else:
                     print(f"N={n_trailers:<10} {name:<9} {precision:9.2f} {loop:>10} "
-                          f"fails: {str(err)[:50]}")
+                          f"fails: {str(failure)[:50]}")
                     continue
                 after = res.t >= 5.0
                 u = res.controls[after]

@@ -54,28 +54,33 @@ def test_dilation_scales_component_k_by_eps_to_its_weight():
     np.testing.assert_allclose(f.value(alpha), f1.value(alpha) * 0.3**weights, rtol=1e-13)
 
 
-@pytest.mark.parametrize("n", range(3, 9))
-def test_shipped_coefficients_are_certified_and_of_unit_size(n):
-    f = tv.chain_transverse_function(n)
+SHIPPED = [(n, c) for c in ("product", "exponential")
+           for n in sorted(stored_coefficients(c))]
+
+
+@pytest.mark.parametrize(("n", "construction"), SHIPPED)
+def test_shipped_coefficients_are_certified_and_of_unit_size(n, construction):
+    f = tv.chain_transverse_function(n, construction=construction)
+    assert f.construction == construction
     cert = tv.certify(tv.ChainSystem(n), f)
     assert cert.holds, cert.message
     # The double-precision minimum is confirmed in 50 digits at its point.
     assert cert.verified_min_singular_value == pytest.approx(cert.scaled_min_singular_value,
                                                              rel=1e-2)
-    assert cert.min_singular_value == pytest.approx(stored_coefficients()[n]["min_singular_value"],
-                                                    rel=0.05)
+    assert cert.min_singular_value == pytest.approx(
+        stored_coefficients(construction)[n]["min_singular_value"], rel=0.05)
     # Unit size: random points never exceed 1 and the refined maximum reaches it.
     alpha = RNG.uniform(0, 2 * np.pi, (20_000, n - 2))
     assert np.linalg.norm(f.value(alpha), axis=-1).max() <= 1 + 1e-9
     assert f.size == pytest.approx(1.0, abs=1e-6)
     # eps <= 1 bounds |f_eps| by eps.
-    small = tv.chain_transverse_function(n, eps=0.25)
+    small = tv.chain_transverse_function(n, eps=0.25, construction=construction)
     assert np.linalg.norm(small.value(alpha), axis=-1).max() <= 0.25 + 1e-9
 
 
 @pytest.mark.parametrize(("n", "zero"), [(3, 0), (4, 1), (5, 1), (6, 3)])
 def test_a_function_with_one_zero_mu_is_not_certified(n, zero):
-    mu = list(stored_coefficients()[n]["mu"])
+    mu = list(stored_coefficients("product")[n]["mu"])
     mu[zero] = 0.0
     cert = tv.certify(tv.ChainSystem(n), ChainTransverseFunction(mu))
     assert not cert.holds
@@ -192,6 +197,76 @@ def test_product_construction_is_the_group_product_of_circles(n):
     if n <= 4:  # Prop. 2's truncation drops nothing yet
         paper = ChainTransverseFunction(mu, construction="paper").value(alpha)
         np.testing.assert_allclose(f, paper, atol=1e-13)
+
+
+@pytest.mark.parametrize("n", [3, 4, 5, 7])
+def test_exponential_construction_is_the_product_of_exact_group_exponentials(n):
+    """f = E_n * ... * E_3 with E_l = exp(mu_l sin(a_l) X1 + nu_l cos(a_l) e_{l-1}): from the
+    identity, follow the left-invariant field A g1 + B e_{l-1} (g1 = (1, 0, x2, ..., x_{n-1}),
+    e_m constant; see the test above) for unit time, factor after factor, with solve_ivp."""
+    from scipy.integrate import solve_ivp
+
+    rng = np.random.default_rng(10 + n)
+    mu, nu = rng.uniform(-1.2, 1.2, n - 2), rng.uniform(-1.2, 1.2, n - 2)
+    alpha = rng.uniform(0, 2 * np.pi, (8, n - 2))
+    f = ChainTransverseFunction(mu, construction="exponential", nu=nu)
+    x = np.zeros((len(alpha), n))
+    for l in range(n, 2, -1):
+        A = mu[l - 3] * np.sin(alpha[:, l - 3])
+        B = nu[l - 3] * np.cos(alpha[:, l - 3])
+
+        def field(_t, y, A=A, B=B, l=l):
+            y = y.reshape(-1, n)
+            g1 = np.concatenate([np.ones((len(y), 1)), np.zeros((len(y), 1)), y[:, 1:-1]], 1)
+            dy = A[:, None] * g1
+            dy[:, l - 2] += B
+            return dy.ravel()
+
+        x = solve_ivp(field, (0, 1), x.ravel(), rtol=1e-12, atol=1e-14).y[:, -1].reshape(-1, n)
+    np.testing.assert_allclose(f.value(alpha), x, atol=1e-10)
+    # Its Jacobian is the exact derivative of that value.
+    h = 1e-6
+    numeric = np.stack([(f.value(alpha + h * e) - f.value(alpha - h * e)) / (2 * h)
+                        for e in np.eye(n - 2)], axis=-1)
+    np.testing.assert_allclose(f.jacobian(alpha), numeric, atol=1e-8)
+    # nu defaults to mu_l^(l-2), the product's circles exponentiated: equal to the product
+    # up to the terms of order >= 2 in mu_l sin(a_l), i.e. exactly equal for n = 3.
+    if n == 3:
+        np.testing.assert_allclose(
+            ChainTransverseFunction(mu, construction="exponential").value(alpha),
+            ChainTransverseFunction(mu).value(alpha), atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [5, 6, 7])
+def test_the_stored_exponential_functions_need_less_control_than_the_product(n):
+    """The default for n >= 5: a smaller gain from (17)'s right-hand side to (u1, u2), which
+    is what makes the trains' controls smaller, and a larger sigma_min. On the product's
+    worst point, and on the exponential's own (from the certificate's search)."""
+    system = tv.ChainSystem(n)
+    exp_f = tv.chain_transverse_function(n)
+    prod_f = tv.chain_transverse_function(n, construction="product")
+    assert exp_f.construction == "exponential" and prod_f.construction == "product"
+    cert_e, cert_p = tv.certify(system, exp_f), tv.certify(system, prod_f)
+    assert cert_e.holds
+    assert cert_e.min_singular_value > 2 * cert_p.min_singular_value
+
+    def gain(f, alpha):
+        Hp = np.linalg.pinv(tv.transversality_matrix(system, f, alpha))
+        return np.linalg.svd(Hp[..., :2, :], compute_uv=False)[..., 0]
+
+    def sup_gain(f):  # the grid alone misses the peaks at n = 7; refine them
+        return -tv.functions.torus.torus_minimum(lambda a: -gain(f, a), n - 2,
+                                                 points_per_axis=points, refine=6).value
+
+    points = {5: 24, 6: 10, 7: 6}[n]
+    exp_gain = sup_gain(exp_f)
+    assert exp_gain < sup_gain(prod_f) / 2
+    grid = tv.functions.torus.torus_grid(n - 2, points)
+    entry = stored_coefficients("exponential")[n]
+    # the stored sup (grid + refinement) is at least the grid maximum here, and the same
+    # search's value to its refinement's spread
+    assert entry["effort"] >= gain(exp_f, grid).max() * (1 - 1e-9)
+    assert entry["effort"] == pytest.approx(exp_gain, rel=0.2)
 
 
 def test_paper_recursion_at_n6_fails_where_the_product_holds():

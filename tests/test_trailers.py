@@ -6,6 +6,8 @@ the other vehicles; nothing here is trailer-specific controller code.
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import pytest
 
@@ -77,19 +79,67 @@ def test_jack_knifed_and_inconsistent_starts_are_refused():
             UnicycleTrailers(bad)
 
 
-@pytest.mark.parametrize("ref_name", ["still", "line", "circle", "sideways"])
-def test_unicycle_with_one_trailer_tracks_within_precision(ref_name):
-    """The last axle tracks the reference (any reference); every axle keeps its no-slip
-    constraint on the recorded motion (exact arcs for the tractor; the trailers' chords
-    deviate at second order in the 1 ms spacing) and no hitch angle reaches pi/2."""
-    veh = UnicycleTrailers([0.6])
-    tracker = tv.Tracker.for_vehicle(veh, 0.3)
+TRACKING = [  # (train, reference, precision)
+    *((UnicycleTrailers([0.6]), name, 0.3) for name in ("still", "line", "circle", "sideways")),
+    *((UnicycleTrailers([0.6, 0.6]), name, 0.3) for name in ("still", "line", "circle")),
+    # Sideways, the lateral rate of the last axle has to come from the loop of f alone, and
+    # at n = 5 its turning rate grows like 1/precision^3 (bench_trailers --effort): ~210
+    # rad/s at precision 1 m, ~1600 at 0.5 m, beyond what a 1 kHz sampled loop can hold.
+    (UnicycleTrailers([0.6, 0.6]), "sideways", 1.0),
+    *((CarTrailers(0.5, [0.6]), name, 0.5) for name in ("still", "line", "circle")),
+    (CarTrailers(0.5, [0.6]), "sideways", 1.0),
+]
+
+
+@cache
+def train_tracker(veh, precision):
+    return tv.Tracker.for_vehicle(veh, precision)
+
+
+@pytest.mark.parametrize(("veh", "ref_name", "precision"), TRACKING,
+                         ids=lambda v: f"{v.kind}-{v.n_trailers}" if hasattr(v, "kind") else str(v))
+def test_a_train_tracks_within_precision_sampled_at_1kHz(veh, ref_name, precision):
+    """The last axle tracks the reference (any reference) in a world-frame simulation of the
+    whole train, sampled at 1 kHz; every no-slip constraint (each axle's, and the car's
+    front wheels') holds on the recorded motion (exact arcs for a unicycle tractor; the
+    other chords deviate at second order in the 1 ms spacing, relative to the speed); and
+    no hitch angle (nor the steering) reaches pi/2."""
+    tracker = train_tracker(veh, precision)
+    assert tracker.chart.n >= 5 or veh.n_trailers == 1
     ref = tv.Reference.builtin(ref_name)
     p0 = ref.at(0.0).pose
-    q0 = np.array([p0[0] + 0.7, p0[1] - 0.1, p0[2] + 0.1, p0[2] + 0.1])
+    q0 = np.array([p0[0] + 0.7, p0[1] - 0.1, *[p0[2] + 0.1] * (veh.dim - 2)])
+    if isinstance(veh, CarTrailers):
+        q0[3] = 0.0
     res = tv.simulate(tracker, ref, q0, 20.0, rate=1000.0)
-    assert res.errors.position[res.t >= 10.0].max() <= 0.3
+    assert res.errors.position[res.t >= 10.0].max() <= precision
     np.testing.assert_allclose(res.tracked, veh.tracked_pose(res.q))
+    residual = np.abs(veh.constraint_residual(res.t, res.q))
     speed = max(1.0, np.abs(res.controls[:, 0]).max())
-    assert np.abs(veh.constraint_residual(res.t, res.q)).max() <= 1e-2 * speed
+    axles = veh.n_trailers + 1
+    assert residual[:, :axles].max() <= 1e-2 * speed  # m/s, every axle's lateral velocity
+    if isinstance(veh, CarTrailers):
+        # rad/s, theta' - v tan(steer) / L: relative to the car's largest turning rate (its
+        # transient turns at ~80 rad/s with the steering moving ~0.1 rad per period).
+        turning = np.abs(res.controls[:, 0] * np.tan(res.q[:, 3])).max() / veh.wheelbase
+        assert residual[:, axles:].max() <= 1e-2 * max(1.0, turning)
     assert np.abs(veh.hitch_angles(res.q)).max() < np.pi / 2
+    assert not veh.domain_violation(res.q).any()
+
+
+def test_the_constraint_check_sees_a_skid():
+    """The residual is not blind: a train pushed sideways, or a car whose heading turns
+    against its steering, shows residuals of the order of the speed."""
+    t = np.linspace(0.0, 1.0, 1001)
+    for veh in (UnicycleTrailers([0.6, 0.6]), CarTrailers(0.5, [0.6])):
+        q = np.zeros((len(t), veh.dim))
+        q[:, 0] = 0.5 * t
+        assert np.abs(veh.constraint_residual(t, q)).max() < 1e-12  # straight ahead: none
+        skid = q.copy()
+        skid[:, 1] = 0.3 * t  # everything slides at 0.3 m/s
+        assert np.abs(veh.constraint_residual(t, skid)[:, 0]).min() == pytest.approx(0.3)
+        if isinstance(veh, CarTrailers):
+            steer = q.copy()
+            steer[:, 3] = 0.4  # steered, but the heading does not turn
+            assert np.abs(veh.constraint_residual(t, steer)[:, -1]).min() == pytest.approx(
+                0.5 * np.tan(0.4) / 0.5)

@@ -29,7 +29,7 @@ from . import _components as comp
 from ._validate import as_batch, check_finite, positive
 from .errors import ParameterError, ShapeError
 from .feedback.chain import ChainLaw, apply_exp_shift
-from .functions.chain import chain_transverse_function
+from .functions.chain import ChainTransverseFunction, chain_transverse_function
 from .functions.se2 import SE2TransverseFunction
 from .functions.torus import default_points_per_axis, torus_grid, torus_minimum
 from .references import body_twist
@@ -450,7 +450,7 @@ class ChartTracker(Tracker):
                                              f"{name}_bound")
         unit = chain_transverse_function(chart.n, 1.0)
         limits = tuple(chart.limit_component(name, b) for name, b in self.bounds.items())
-        self.eps, self.eta = _chain_dilation(unit.mu, chart.position, limits,
+        self.eps, self.eta = _chain_dilation(unit, chart.position, limits,
                                              self.tube_fraction * self.precision)
         self.f = unit.with_eps(self.eps, self.eta)
         self.law = ChainLaw(self.f, K=-self.gain)
@@ -486,14 +486,14 @@ class ChartTracker(Tracker):
         if float(np.max(e0)) <= target:
             return
         if np.ndim(e0) == 0:
-            eps0, eta0 = _chain_dilation(self._unit.mu, self.chart.position, self._limits,
+            eps0, eta0 = _chain_dilation(self._unit, self.chart.position, self._limits,
                                          float(f"{float(e0):.3g}"))
             start_log = np.log([eps0, eps0 * eta0])
             self.funnel = (float(t), tuple((start_log - self._log_target).tolist()))
             return
         steps = int(np.ceil(np.log(np.max(e0) / target) / np.log(1.5))) + 1
         radii = target * 1.5 ** np.arange(steps + 1)
-        table = np.array([np.log(_chain_dilation(self._unit.mu, self.chart.position,
+        table = np.array([np.log(_chain_dilation(self._unit, self.chart.position,
                                                  self._limits, float(f"{r:.6g}")))
                           for r in radii])  # a few radii, not a loop over robots
         log_e = np.log(np.maximum(e0, target))
@@ -644,7 +644,7 @@ class ChartTracker(Tracker):
             return False
         if self.chart._terms_math is None:
             return False
-        fn = _unit_float_fn(self._unit.mu, self._unit.construction)
+        fn = _unit_float_fn(self._unit)
         self._gain = -float(K[0, 0])
         return fn, tuple(self.vehicle.heading_indices)
 
@@ -678,7 +678,9 @@ class ChartTracker(Tracker):
 
     def describe(self):
         return {"controller": "transverse", "law": "Prop. 3 (17)", "chart": self.chart.name,
-                "n": self.chart.n, "eps": self.eps, "eta": self.eta, "mu": list(self.f.mu),
+                "n": self.chart.n, "eps": self.eps, "eta": self.eta,
+                "construction": self.f.construction, "mu": list(self.f.mu),
+                **({"nu": list(self.f.nu)} if self.f.nu else {}),
                 "K": -self.gain, "funnel_rate": self.funnel_rate,
                 "tube_radius": self.tube.position_radius,
                 "tube_heading_bound": self.tube.heading_bound,
@@ -777,13 +779,12 @@ class SE2Tracker(Tracker):
 
 
 @cache
-def _unit_float_fn(mu: tuple[float, ...], construction: str):
+def _unit_float_fn(unit: ChainTransverseFunction):
     """The unit chain function's value and Jacobian on Python floats.
 
     ``fn(a_3..a_n) -> [f_1..f_n, df_1/da_3, ...]`` (Jacobian row-major), lambdified with
     ``math`` from the function's exact symbolic form, common subexpressions shared.
     """
-    unit = chain_transverse_function(len(mu) + 2, 1.0, mu=mu, construction=construction)
     f, angles = unit.symbolic()
     jac = f.jacobian(sp.Matrix(angles))
     return sp.lambdify(list(angles), [*f, *jac], modules="math", cse=True)
@@ -819,7 +820,7 @@ def _chain_exponents(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @cache
-def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int],
+def _chain_dilation(unit: ChainTransverseFunction, position: tuple[int, int],
                     limits: tuple[tuple[int, float], ...], radius: float) -> tuple[float, float]:
     """(eps, eta): tube position radius ``radius``, and max |x_i| <= c for each (i, c).
 
@@ -829,9 +830,8 @@ def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int],
     for; the feasible solution is kept. The grid maximum is then checked by refinement
     and the radius target lowered until the true radius does not exceed ``radius``.
     """
-    n = len(mu) + 2
-    unit = chain_transverse_function(n, 1.0, mu=mu)
-    values = _unit_grid_values(mu)
+    n = unit.n
+    values = _unit_grid_values(unit)
     peak = np.max(np.abs(values), axis=0)
     p, q = _chain_exponents(n)
     i, j = position
@@ -868,9 +868,8 @@ def _chain_dilation(mu: tuple[float, ...], position: tuple[int, int],
 
 
 @cache
-def _unit_grid_values(mu: tuple[float, ...]) -> np.ndarray:
+def _unit_grid_values(unit: ChainTransverseFunction) -> np.ndarray:
     """The unit function on a torus grid, shared by every dilation solved for it."""
-    unit = chain_transverse_function(len(mu) + 2, 1.0, mu=mu)
     k = unit.n_angles
     return unit.value(torus_grid(k, default_points_per_axis(k, 50_000)))
 

@@ -28,7 +28,7 @@ def require_transverse(system: ControlAffineSystem, f: TransverseFunction) -> Ce
     if f.n != system.n:
         raise ShapeError(f"f has values in R^{f.n} but the system's state is in R^{system.n}")
     if isinstance(f, ChainTransverseFunction) and isinstance(system, ChainSystem):
-        key = ("chain", f.mu, f.construction)
+        key = ("chain", f.construction, f.coefficients)
         cert = _CERTIFICATES.get(key)
         if cert is None:
             cert = _CERTIFICATES[key] = certify(system, f.with_eps(1.0), grid_budget=20_000)

@@ -1,10 +1,12 @@
 """Transverse functions for (2, n) chain systems: Proposition 2, its dilation, and its
 coefficients.
 
-Prop. 2's factors are used in two ways: the printed recursion (``construction="paper"``),
-and their untruncated product in the chain's group (``"product"``, the default), which
-agrees with it for n <= 4 and stays usable for n >= 6 where the printed recursion needs
-coefficients separated by factors of 1e3 to 1e13 (see :class:`ChainTransverseFunction`).
+Prop. 2's factors are used in three ways: the printed recursion (``construction="paper"``);
+their untruncated product in the chain's group (``"product"``), which agrees with it for
+n <= 4 and stays usable for n >= 6 where the printed recursion needs coefficients separated
+by factors of 1e3 to 1e13; and the product of the exact group exponentials of which each
+factor is the truncation (``"exponential"``), better conditioned for n >= 5 (see
+:class:`ChainTransverseFunction`).
 
 The seed only says that suitable coefficients mu_3..mu_n exist. They are searched here:
 maximise the smallest singular value of H(alpha) over the torus, for the function scaled to
@@ -86,48 +88,77 @@ class ChainTransverseFunction(TransverseFunction):
         (a, b) = (eps, eps eta) keeps transversality just as eps does: H is multiplied by
         invertible diagonal matrices on both sides. eta trades the components against each
         other (for a vehicle: heading and steering against lateral reach).
-    construction : {"product", "paper"}
+    construction : {"product", "paper", "exponential"}
         ``"paper"``: the recursion above, as printed. ``"product"`` (default): the same
         factors multiplied in the chain's group without truncating at each level (see
         :func:`_product_form`); identical to ``"paper"`` for n <= 4. For n >= 6 the printed
         recursion is transverse only for super-exponentially separated mu (mu_6 / mu_5 ~
         1e3, mu_7 / mu_6 ~ 1e13), unusable in floating point; the product is transverse
-        with mu_l / mu_{l-1} ~ 4-6.
+        with mu_l / mu_{l-1} ~ 4-6. ``"exponential"``: the product of the group
+        exponentials E_l = exp(mu_l sin(a_l) X_1 + nu_l cos(a_l) e_{l-1}), of which the
+        product's factors are the first-order truncation (see :func:`_exponential_form`).
+    nu : sequence of n-2 floats, optional
+        ``"exponential"`` only: the cos amplitudes nu_3..nu_n, default mu_l^(l-2) (the
+        product's circles, exponentiated). Free amplitudes are better conditioned.
 
     Notes
     -----
-    Scaling every mu_l by lambda dilates f by lambda (each component has the degree of its
-    weight in mu), so coefficients and eps are redundant up to that scale; the stored
-    coefficients fix it by max |f^n| = 1.
+    Scaling every mu_l by lambda (and nu_l by lambda^(l-2)) dilates f by lambda (each
+    component has the degree of its weight in the coefficients), so coefficients and eps
+    are redundant up to that scale; the stored coefficients fix it by max |f^n| = 1.
+
+    Two functions are equal when their construction, coefficients and dilations are.
     """
 
     def __init__(self, mu, eps: float = 1.0, construction: str = "product",
-                 eta: float = 1.0) -> None:
+                 eta: float = 1.0, nu=None) -> None:
         if construction not in CONSTRUCTIONS:
             raise ParameterError(f"construction must be one of {sorted(CONSTRUCTIONS)}, got "
                                  f"{construction!r}")
         self.construction = construction
         self._form = CONSTRUCTIONS[construction]
-        mu_arr = np.asarray(mu, dtype=float)
-        if mu_arr.ndim != 1 or mu_arr.size < 1:
-            raise ShapeError(f"mu must be a sequence of n-2 >= 1 coefficients, got {mu!r}")
-        if not np.all(np.isfinite(mu_arr)):
-            raise ParameterError(f"mu must be finite, got {tuple(mu_arr)}")
+        mu_arr = _coefficient_array(mu, "mu")
         self.mu = tuple(float(m) for m in mu_arr)
+        self.n = mu_arr.size + 2
+        if nu is not None and construction != "exponential":
+            raise ParameterError(f"nu (free cos amplitudes) is for construction="
+                                 f"'exponential', not {construction!r}")
+        if construction == "exponential":
+            nu_arr = (mu_arr ** np.arange(1, self.n - 1) if nu is None
+                      else _coefficient_array(nu, "nu"))
+            if nu_arr.size != mu_arr.size:
+                raise ShapeError(f"nu must have as many entries as mu ({mu_arr.size}), got "
+                                 f"{nu_arr.size}")
+            self.nu = tuple(float(v) for v in nu_arr)
+        else:
+            self.nu = None
         self.eps = positive(eps, "eps")
         self.eta = positive(eta, "eta")
-        self.n = mu_arr.size + 2
         self.n_angles = self.n - 2
         self.weights = chain_weights(self.n)
         self._scale = self.eps**self.weights * np.where(np.arange(self.n) >= 1, self.eta, 1.0)
         self._scale_list = self._scale.tolist()
 
+    @property
+    def coefficients(self) -> tuple[float, ...]:
+        """Every coefficient of the construction: mu, then nu for ``"exponential"``."""
+        return self.mu + (self.nu or ())
+
+    def _key(self) -> tuple:
+        return (self.construction, self.coefficients, self.eps, self.eta)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, ChainTransverseFunction) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
     def with_eps(self, eps: float, eta: float = 1.0) -> ChainTransverseFunction:
         """The same coefficients with other dilations eps and eta."""
-        return ChainTransverseFunction(self.mu, eps, self.construction, eta)
+        return ChainTransverseFunction(self.mu, eps, self.construction, eta, nu=self.nu)
 
     def _evaluate(self, alpha):
-        value, jac = self._form(alpha, self.mu)
+        value, jac = self._form(alpha, self.coefficients)
         return value * self._scale, jac * self._scale[:, None]
 
     def components(self, alpha: tuple) -> tuple[list, list]:
@@ -137,8 +168,8 @@ class ChainTransverseFunction(TransverseFunction):
         path of the feedback laws (numpy scalars for one state).
         """
         n, k, sc = self.n, self.n_angles, self._scale_list
-        if self.construction == "product":
-            flat = _product_form_fn(n)(*alpha, *self.mu)
+        if self.construction != "paper":
+            flat = _closed_form_fn(n, self.construction)(*alpha, *self.coefficients)
             value = [flat[i] * sc[i] for i in range(n)]
             jac = [[flat[n + i * k + j] * sc[i] for j in range(k)] for i in range(n)]
             return value, jac
@@ -146,13 +177,13 @@ class ChainTransverseFunction(TransverseFunction):
         return list(comp.split(v)), [list(comp.split(J[..., i, :])) for i in range(n)]
 
     def symbolic(self) -> tuple[sp.Matrix, tuple[sp.Symbol, ...]]:
-        """f_eps in the angles a3..an, with mu, eps and eta as exact rationals.
+        """f_eps in the angles a3..an, with its coefficients, eps and eta as exact rationals.
 
         The rationals are the binary values of the floats, so the expressions are exactly
         the function the numerical code evaluates, up to its rounding.
         """
         f, a, m = _symbolic_form(self.n, self.construction)
-        exact = dict(zip(m, (sp.Rational(v) for v in self.mu), strict=True))
+        exact = dict(zip(m, (sp.Rational(v) for v in self.coefficients), strict=True))
         scale = [sp.Rational(self.eps) ** int(w) * (sp.Rational(self.eta) if i >= 1 else 1)
                  for i, w in enumerate(self.weights)]
         return sp.Matrix([sc * e.subs(exact) for sc, e in zip(scale, f, strict=True)]), a
@@ -160,13 +191,23 @@ class ChainTransverseFunction(TransverseFunction):
     @property
     def size(self) -> float:
         """max over the torus of |f_eps(alpha)| (grid, then refinement)."""
-        return _size(self.mu, self.eps, self.construction, self.eta)
+        return _size(self)
 
     def __repr__(self) -> str:
         mu = ", ".join(f"{m:.6g}" for m in self.mu)
+        nu = "" if self.nu is None else ", nu=(" + ", ".join(f"{v:.6g}" for v in self.nu) + ")"
         eta = f", eta={self.eta:g}" if self.eta != 1 else ""
-        return (f"ChainTransverseFunction(mu=({mu}), eps={self.eps:g}{eta}, "
+        return (f"ChainTransverseFunction(mu=({mu}){nu}, eps={self.eps:g}{eta}, "
                 f"construction={self.construction!r})")
+
+
+def _coefficient_array(values, name: str) -> np.ndarray:
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim != 1 or arr.size < 1:
+        raise ShapeError(f"{name} must be a sequence of n-2 >= 1 coefficients, got {values!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be finite, got {tuple(arr)}")
+    return arr
 
 
 def _chain_recursion(alpha: np.ndarray, mu: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -202,17 +243,38 @@ def _product_form(alpha: np.ndarray, mu: tuple[float, ...]) -> tuple[np.ndarray,
     The product is taken in the chain's group, (x*y)_1 = x1 + y1,
     (x*y)_k = y_k + sum_{j<=k-2} x_{k-j} y1^j / j!, for which g1 and g2 are left-invariant;
     h_l is f^3's circle in the coordinates (x1, x_{l-1}, x_l) with weights. Prop. 2's
-    recursion is this product truncated to R^l at every level. See :func:`_product_form_fn`
+    recursion is this product truncated to R^l at every level. See :func:`_closed_form_fn`
     for the closed form.
     """
-    n = len(mu) + 2
-    flat = comp.join(_product_form_fn(n)(*comp.split(alpha), *mu))
+    return _closed_form(alpha, mu, "product")
+
+
+def _exponential_form(alpha: np.ndarray, coefficients: tuple[float, ...]
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Value and exact Jacobian of f = E_n * ... * E_3, E_l the group exponential.
+
+    E_l(a) = exp(mu_l sin(a) X_1 + nu_l cos(a) e_{l-1}) from the identity, in the chain's
+    group (see :func:`_product_form`): with s = mu_l sin a, its components are s, then 0 up
+    to e_{l-1}, then nu_l cos(a) s^(k-l+1) / (k-l+2)! for k >= l-1. The product's factor
+    h_l keeps the first two of these terms; the rest make each factor an exact
+    one-parameter displacement along the loop, which is better conditioned for n >= 5.
+    ``coefficients`` is (mu_3..mu_n, nu_3..nu_n).
+    """
+    return _closed_form(alpha, coefficients, "exponential")
+
+
+def _closed_form(alpha, coefficients, construction):
+    n = len(coefficients) // (2 if construction == "exponential" else 1) + 2
+    flat = comp.join(_closed_form_fn(n, construction)(*comp.split(alpha), *coefficients))
     return flat[..., :n], flat[..., n:].reshape(*flat.shape[:-1], n, n - 2)
 
 
 @cache
-def _product_form_fn(n: int):
-    """The closed form of the product, lambdified once per n with mu as arguments.
+def _closed_form_fn(n: int, construction: str):
+    """The closed form of a group product, lambdified once per n with its coefficients
+    as arguments.
+
+    For ``"product"``:
 
     With s_k = sum_{j=3..k} mu_j sin a_j (s_2 = 0), c_k = mu_k^{k-2} cos a_k and
     d_k = mu_k^{k-1} sin(2 a_k) / 4:
@@ -221,11 +283,11 @@ def _product_form_fn(n: int):
         f_i = sum_{k=3}^{min(i+1, n)} c_k s_{k-1}^{i+1-k} / (i+1-k)!
               + sum_{k=3}^{i} d_k s_{k-1}^{i-k} / (i-k)!          (i = 2..n)
 
-    Returns ``fn(a_3..a_n, mu_3..mu_n) -> [f_1..f_n, df_1/da_3, ..., df_n/da_n]`` (the
+    Returns ``fn(a_3..a_n, coefficients) -> [f_1..f_n, df_1/da_3, ..., df_n/da_n]`` (the
     Jacobian row-major), sympy's exact derivative with common subexpressions shared; it
     runs on numpy scalars (one robot) and on arrays (a batch or a grid) alike.
     """
-    f, a, m = _symbolic_form(n, "product")
+    f, a, m = _symbolic_form(n, construction)
     jac = f.jacobian(sp.Matrix(a))
     return sp.lambdify([*a, *m], [*f, *jac], modules="numpy", cse=True)
 
@@ -234,11 +296,22 @@ def _product_form_fn(n: int):
 def _symbolic_form(n: int, construction: str) -> tuple[sp.Matrix, tuple, tuple]:
     """f^n undilated, as sympy expressions in the angles a3..an and the coefficients m3..mn.
 
-    ``"product"``: the closed form of :func:`_product_form_fn`; ``"paper"``: the recursion
-    of :class:`ChainTransverseFunction`.
+    ``"product"``: the closed form of :func:`_closed_form_fn`; ``"paper"``: the recursion
+    of :class:`ChainTransverseFunction`; ``"exponential"``: the product of
+    :func:`_exponential_form`, whose coefficient symbols are m3..mn then b3..bn.
     """
     a = sp.symbols(f"a3:{n + 1}", real=True)
     m = sp.symbols(f"m3:{n + 1}", real=True)
+    if construction == "exponential":
+        b = sp.symbols(f"b3:{n + 1}", real=True)
+        f = None
+        for l in range(n, 2, -1):  # E_n * E_{n-1} * ... * E_3, left to right
+            s_l = m[l - 3] * sp.sin(a[l - 3])
+            c_l = b[l - 3] * sp.cos(a[l - 3])
+            e = [s_l] + [c_l * s_l ** (k - l + 1) / factorial(k - l + 2) if k >= l - 1
+                         else sp.Integer(0) for k in range(2, n + 1)]
+            f = e if f is None else _group_product(f, e)
+        return sp.Matrix(f), a, (*m, *b)
     if construction == "paper":
         f = [m[0] * sp.sin(a[0]), m[0] * sp.cos(a[0]), m[0] ** 2 * sp.sin(2 * a[0]) / 4]
         for l in range(4, n + 1):
@@ -261,13 +334,19 @@ def _symbolic_form(n: int, construction: str) -> tuple[sp.Matrix, tuple, tuple]:
     return sp.Matrix(f), a, m
 
 
-CONSTRUCTIONS = {"product": _product_form, "paper": _chain_recursion}
+def _group_product(x: list, y: list) -> list:
+    """(x*y)_1 = x1 + y1, (x*y)_k = y_k + sum_{j=0}^{k-2} x_{k-j} y1^j / j! (1-based)."""
+    return [x[0] + y[0]] + [
+        y[k] + sum(x[k - j] * y[0] ** j / factorial(j) for j in range(k))
+        for k in range(1, len(x))]
+
+
+CONSTRUCTIONS = {"product": _product_form, "paper": _chain_recursion,
+                 "exponential": _exponential_form}
 
 
 @cache
-def _size(mu: tuple[float, ...], eps: float, construction: str = "product",
-          eta: float = 1.0) -> float:
-    f = ChainTransverseFunction(mu, eps, construction, eta)
+def _size(f: ChainTransverseFunction) -> float:
     res = torus_minimum(lambda a: -np.linalg.norm(f.value(a), axis=-1), f.n_angles,
                         points_per_axis=default_points_per_axis(f.n_angles, 50_000))
     return -res.value
@@ -392,44 +471,69 @@ def search_coefficients(
     mu = normalised(ratios)
     # The coarse grid can miss the peak of |f|: fix the scale on the refined size, so that
     # eps <= 1 really bounds |f_eps| by eps.
-    log_lam = brentq(lambda s: np.log(_size(tuple(mu * np.exp(s)), 1.0, construction)),
+    log_lam = brentq(lambda s: np.log(ChainTransverseFunction(mu * np.exp(s), 1.0,
+                                                              construction).size),
                      -0.5, 0.5, xtol=1e-10)
     mu = mu * np.exp(log_lam)
     cert = certify(ChainSystem(n), ChainTransverseFunction(mu, 1.0, construction))
     return CoefficientSearch(n, tuple(float(m) for m in mu), construction,
                              cert.min_singular_value, cert.holds,
-                             _size(tuple(mu), 1.0, construction), time.perf_counter() - t0,
+                             ChainTransverseFunction(mu, 1.0, construction).size,
+                             time.perf_counter() - t0,
                              evaluations)
 
 
 @cache
-def stored_coefficients() -> dict[int, dict]:
-    """The searched coefficients shipped with the package, keyed by n (3..8).
-
-    Each entry has ``mu``, ``construction``, ``min_singular_value`` and ``size`` (see
-    :class:`CoefficientSearch`).
-    """
+def _stored_tables() -> dict[str, dict[int, dict]]:
     text = resources.files("transverse").joinpath("data/chain_mu.json").read_text()
-    return {int(n): entry for n, entry in json.loads(text)["coefficients"].items()}
+    data = json.loads(text)
+    return {"product": {int(n): e for n, e in data["coefficients"].items()},
+            "exponential": {int(n): e for n, e in data.get("exponential", {}).items()}}
+
+
+def stored_coefficients(construction: str | None = None) -> dict[int, dict]:
+    """The coefficients shipped with the package, keyed by n.
+
+    Each entry has ``mu``, ``construction``, ``min_singular_value``, ``size`` and
+    ``score`` (see :class:`CoefficientSearch`); ``"exponential"`` entries also have ``nu``
+    and ``effort`` (sup over the torus of |E H^+|, E selecting (u1, u2): the gain from the
+    right-hand side of (17) to the controls, for the unit-size function).
+
+    Parameters
+    ----------
+    construction : {None, "product", "exponential"}
+        None (default): for each n the entry :func:`chain_transverse_function` uses, the
+        exponential one where there is one, else the product one.
+    """
+    tables = _stored_tables()
+    if construction is None:
+        return {**tables["product"], **tables["exponential"]}
+    if construction not in tables:
+        raise ParameterError(f"stored coefficients are for construction 'product' or "
+                             f"'exponential', not {construction!r}")
+    return dict(tables[construction])
 
 
 def chain_transverse_function(
-    n: int, eps: float = 1.0, mu=None, construction: str = "product"
+    n: int, eps: float = 1.0, mu=None, construction: str | None = None, nu=None
 ) -> ChainTransverseFunction:
-    """The Prop. 2 function for the (2, n) chain, with searched or given coefficients.
+    """The Prop. 2 function for the (2, n) chain, with stored or given coefficients.
 
     Parameters
     ----------
     n : int
-        Chain dimension, n >= 3. Searched coefficients are shipped for n <= 8; beyond,
-        pass ``mu`` or run :func:`search_coefficients`.
+        Chain dimension, n >= 3. Coefficients are shipped for n <= 8; beyond, pass ``mu``
+        or run :func:`search_coefficients`.
     eps : float
         Dilation, eps > 0. With the shipped coefficients max |f| = 1 at eps = 1, so for
         eps <= 1, |f_eps(alpha)| <= eps everywhere on the torus.
-    mu : sequence of n-2 floats, optional
-        Coefficients mu_3..mu_n to use instead of the shipped ones.
-    construction : {"product", "paper"}
-        Used with ``mu``; the shipped coefficients carry their own.
+    mu, nu : sequences of n-2 floats, optional
+        Coefficients to use instead of the shipped ones (``nu``: ``"exponential"`` only).
+    construction : {None, "product", "paper", "exponential"}
+        With ``mu``: the construction (default ``"product"``). Without: which stored
+        coefficients; None takes the exponential construction where it is stored (n = 5..8,
+        better conditioned: see ``stored_coefficients("exponential")``) and the product
+        elsewhere.
 
     Returns
     -------
@@ -438,12 +542,18 @@ def chain_transverse_function(
     n = _check_n(n)
     eps = positive(eps, "eps")
     if mu is None:
-        table = stored_coefficients()
+        if nu is not None:
+            raise ParameterError("nu is given with mu")
+        if construction == "paper":
+            raise ParameterError("no coefficients are stored for construction 'paper'; pass mu")
+        table = stored_coefficients(construction)
         if n not in table:
             raise DimensionError(
                 f"no stored coefficients for n = {n} (stored: {sorted(table)}); pass mu= or "
                 "run transverse.search_coefficients(n)")
-        mu, construction = table[n]["mu"], table[n]["construction"]
-    elif len(mu) != n - 2:
+        entry = table[n]
+        return ChainTransverseFunction(entry["mu"], eps, entry["construction"],
+                                       nu=entry.get("nu"))
+    if len(mu) != n - 2:
         raise ShapeError(f"mu must have n-2 = {n - 2} entries for n = {n}, got {len(mu)}")
-    return ChainTransverseFunction(mu, eps, construction)
+    return ChainTransverseFunction(mu, eps, construction or "product", nu=nu)

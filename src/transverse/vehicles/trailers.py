@@ -243,6 +243,16 @@ class CarTrailers(_Train):
         front = rectangle(x + c * L, y + s * L, th + phi, 0.3 * L, 0.08 * L)
         return [body, front, *self._trailer_outlines(q)]
 
+    def constraint_residual(self, t, q):
+        """Lateral velocity of every axle midpoint (car first), then the front wheels'
+        constraint theta' - v tan(steer) / L, (T-1, ..., N+2)."""
+        lateral = super().constraint_residual(t, q)
+        dq, mid = self._chords(np.asarray(t, dtype=float), np.asarray(q, dtype=float))
+        th, phi = mid[..., 2], mid[..., 3]
+        v = dq[..., 0] * np.cos(th) + dq[..., 1] * np.sin(th)
+        front = dq[..., 2] - v * np.tan(phi) / self.wheelbase
+        return np.concatenate([lateral, front[..., None]], axis=-1)
+
     def describe(self) -> dict:
         return {**super().describe(), "wheelbase": self.wheelbase}
 
