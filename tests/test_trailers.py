@@ -16,19 +16,21 @@ from transverse.vehicles import CarTrailers, UnicycleTrailers
 
 
 def random_train_configurations(veh, count, rng, spread=0.6):
-    """Configurations with every hitch angle (and the steering) inside (-spread, spread)."""
+    """Configurations in the chart's domain: the last trailer's heading relative to the
+    reference, every hitch angle (and the steering) inside (-spread, spread)."""
     q = np.zeros((count, veh.dim))
     q[:, :2] = rng.uniform(-1, 1, (count, 2))
     heading = rng.uniform(-spread, spread, count)
-    for i in veh.heading_indices:
+    for i in reversed(veh.heading_indices):  # from the last trailer up to the tractor
         q[:, i] = heading
-        heading = heading - rng.uniform(-spread, spread, count)
+        heading = heading + rng.uniform(-spread, spread, count)
     if veh._tractor_steer is not None:
         q[:, veh._tractor_steer] = rng.uniform(-spread, spread, count)
     return q
 
 
-TRAINS = [UnicycleTrailers([0.6]), UnicycleTrailers([0.6, 0.45]), CarTrailers(0.5, [0.6])]
+TRAINS = [UnicycleTrailers([0.6]), UnicycleTrailers([0.6, 0.45]), CarTrailers(0.5, [0.6]),
+          UnicycleTrailers([0.6, 0.5, 0.4]), CarTrailers(0.5, [0.6, 0.45])]
 
 
 @pytest.mark.parametrize("veh", TRAINS, ids=lambda v: f"{v.kind}-{v.n_trailers}")

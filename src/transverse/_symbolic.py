@@ -29,7 +29,12 @@ def lambdify_vector(
     ``arrays`` are broadcast together; each output component is broadcast to their common
     shape, constants included. Common subexpressions are eliminated once for all components.
     """
-    components = sp.lambdify(list(args), list(exprs), modules="numpy", cse=True)
+    return broadcast_components(sp.lambdify(list(args), list(exprs), modules="numpy", cse=True))
+
+
+def broadcast_components(components: Callable[..., list]) -> Callable[..., np.ndarray]:
+    """Wrap ``components(*arrays) -> list`` into ``fn(*arrays) -> (..., len)``, every
+    component (constants included) broadcast to the arrays' common shape."""
 
     def fn(*arrays):
         shape = np.broadcast_shapes(*(np.shape(a) for a in arrays))

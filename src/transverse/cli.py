@@ -73,6 +73,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="seconds (default: the reference's length, or 30)")
     track.add_argument("--rate", type=float, default=None, metavar="HZ",
                        help="sampled-data loop at this control rate (default: continuous)")
+    track.add_argument("--midpoint", action="store_true",
+                       help="with --rate: hold the controls of the middle of each period "
+                            "(explicit midpoint rule, second order; --physics always does)")
     track.add_argument("--initial", default=None, metavar="CONFIG",
                        help="initial configuration x,y,theta[,steer] (default: off the "
                             "reference by (-0.4, 0.3) m and 0.4 rad)")
@@ -279,7 +282,10 @@ def _track(args) -> int:
                                                                    else 0.0)]
         if changed:
             raise ParameterError(f"{', '.join(changed)} apply only with --physics")
-        result = simulate(tracker, reference, q0, duration, rate=rate, progress=True)
+        if args.midpoint and rate is None:
+            raise ParameterError("--midpoint applies to a sampled-data loop: give --rate")
+        result = simulate(tracker, reference, q0, duration, rate=rate, progress=True,
+                          midpoint=args.midpoint)
     written = write_run(result, args.out, animate=args.animate)
     print(summary_table([(f"{veh.kind} ({tracker.name})", result)]))
     print("wrote " + ", ".join(str(p) for p in written))

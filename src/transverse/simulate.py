@@ -344,8 +344,8 @@ def _run(tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_
 def _advice(rate) -> str:
     if rate is None:
         return "try a larger precision, a smaller initial error or a lower gain"
-    return (f"the controls are too fast for {rate:g} Hz: try a higher rate, a larger "
-            f"precision or a smaller initial error")
+    return (f"the controls are too fast for {rate:g} Hz: try a higher rate, the midpoint "
+            f"hold, a lower gain, a larger precision or a smaller initial error")
 
 
 def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, progress):

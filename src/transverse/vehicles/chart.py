@@ -25,7 +25,8 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from .._symbolic import lambdify_matrix, lambdify_vector
+from .._program import Program
+from .._symbolic import broadcast_components
 from .._validate import as_batch
 from ..errors import DomainError
 from .base import Vehicle
@@ -66,6 +67,9 @@ class Chart:
         Angles the tube must keep small, by name, as ``name: (i, scale)``: an angle bound b
         holds in the tube if |x_i| <= scale * tan(b) there. The heading error is always
         one (from ``heading``); a car adds its steering angle.
+    program : Program, optional
+        The assignments ``exprs`` are written with, if any (a train's chart: see
+        :mod:`transverse._program`); derivatives are taken through them.
 
     Notes
     -----
@@ -76,24 +80,25 @@ class Chart:
     def __init__(self, vehicle: Vehicle, exprs: Sequence, name: str,
                  position: tuple[int, int], heading: tuple[int, str],
                  domain: Sequence[tuple[sp.Expr, str]] = (),
-                 limits: dict[str, tuple[int, float]] | None = None) -> None:
+                 limits: dict[str, tuple[int, float]] | None = None,
+                 program: Program | None = None) -> None:
         self.vehicle = vehicle
         self.name = name
         self.symbols = vehicle.symbols()
-        self.phi_expr = sp.Matrix(exprs)
-        self.n = self.phi_expr.shape[0]
         self.position = position
         self.heading_index, self.heading_kind = heading
         if self.heading_kind not in ("tan", "minus"):
             raise ValueError(f"heading kind must be 'tan' or 'minus', got {self.heading_kind!r}")
         self.limits = dict(limits or {})
-        self.jacobian_expr = self.phi_expr.jacobian(sp.Matrix(self.symbols))
+        self.program = Program(self.symbols) if program is None else program
+        self.phi_expr = [sp.sympify(e) for e in exprs]
+        self.n = len(self.phi_expr)
+        self.jacobian_expr = sp.Matrix([self.program.gradient(e) for e in self.phi_expr])
         DB = self.jacobian_expr * vehicle.symbolic_B()
         self.input_expr = DB[:2, :]
         self.drift_expr = self.jacobian_expr * frame_motion(vehicle, self.symbols)
-        flat = [*self.phi_expr, *self.input_expr, *self.drift_expr]
-        self._flat = flat
-        self._terms = sp.lambdify(self.symbols, flat, modules="numpy", cse=True)
+        self._flat = [*self.phi_expr, *self.input_expr, *self.drift_expr]
+        self._terms = self.program.lambdify(self.symbols, self._flat)
         self.domain_exprs = tuple(domain)
         self._domain = [(sp.lambdify(self.symbols, e, modules="numpy"), label)
                         for e, label in self.domain_exprs]
@@ -101,18 +106,26 @@ class Chart:
     # Lambdified on first use: a train's chart is large and a tracker needs only _terms.
     @cached_property
     def _phi(self):
-        return lambdify_vector(self.phi_expr, self.symbols)
+        return broadcast_components(self.program.lambdify(self.symbols, self.phi_expr))
 
     @cached_property
     def _jac(self):
-        return lambdify_matrix(self.jacobian_expr, self.symbols)
+        flat = broadcast_components(self.program.lambdify(self.symbols,
+                                                          list(self.jacobian_expr)))
+        shape = self.jacobian_expr.shape
+
+        def fn(*arrays):
+            out = flat(*arrays)
+            return out.reshape((*out.shape[:-1], *shape))
+
+        return fn
 
     @cached_property
     def _terms_math(self):
         """:meth:`terms`' expressions on Python floats (``math``), or None if they need
         functions ``math`` lacks."""
         try:
-            return sp.lambdify(self.symbols, self._flat, modules="math", cse=True)
+            return self.program.lambdify(self.symbols, self._flat, modules="math")
         except Exception:  # any printing failure means: no float path
             return None
 

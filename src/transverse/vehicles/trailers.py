@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 import sympy as sp
 
+from .._program import Program
 from .._validate import positive
 from ..errors import DomainError, ParameterError
 from .base import Vehicle, rectangle
@@ -270,19 +271,20 @@ def flat_output_chart(train: _Train) -> Chart:
     th = train._headings(q)
     xN = q[0] - sum(d * sp.cos(th[i + 1]) for i, d in enumerate(train.hitches))
     yN = q[1] - sum(d * sp.sin(th[i + 1]) for i, d in enumerate(train.hitches))
-    grad = sp.Matrix(q)
+    # Each z_k is named in a straight-line program and differentiated through it (forward
+    # mode): as plain trees the repeated Lie derivatives grow geometrically.
+    program = Program(q)
+    along_g1 = dict(zip(q, g1, strict=True))
 
     def lie(f):
-        return (sp.Matrix([f]).jacobian(grad) * g1)[0]
+        return program.derivative(f, along_g1, "g1")
 
-    # No simplification: sympy's simplify takes minutes from N = 2 on, and lambdify's
-    # common-subexpression elimination makes the raw derivatives cheap to evaluate.
-    Lx = lie(xN)
+    Lx = program.let(lie(xN))
     n = train.n_trailers + (3 if train._tractor_steer is None else 4)
     z = [None] * n
-    z[n - 1] = yN
+    z[n - 1] = program.let(yN)
     for k in range(n - 2, 0, -1):
-        z[k] = lie(z[k + 1]) / Lx
+        z[k] = program.let(lie(z[k + 1]) / Lx)
     z[0] = xN
     domain = [(th[-1], f"theta_{train.n_trailers} - theta_r")]
     domain += [(th[i] - th[i + 1], f"beta_{i + 1}") for i in range(train.n_trailers)]
@@ -291,4 +293,4 @@ def flat_output_chart(train: _Train) -> Chart:
     # tan(beta_N) = d_N cos^3(theta_N) z_{n-2}: the last hitch angle bounds like a steer.
     limits = {"beta": (n - 3, 1 / train.hitches[-1])}
     return Chart(train, z, "flat", position=(0, n - 1), heading=(n - 2, "tan"),
-                 domain=domain, limits=limits)
+                 domain=domain, limits=limits, program=program)
