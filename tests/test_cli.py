@@ -282,6 +282,8 @@ BAD_TRACK = {
                            "--duration", -5], "--duration"),
     "zero rate": (["--vehicle", "unicycle", "--reference", "circle", "--duration", 2,
                    "--rate", 0], "--rate"),
+    "first tube below 1": (["--vehicle", "car", "--reference", "circle", "--duration", 2,
+                            "--first-tube", 0.5], "first_tube must be >= 1"),
     "midpoint without a rate": (["--vehicle", "unicycle", "--reference", "circle",
                                  "--duration", 2, "--midpoint"],
                                 "--midpoint applies to a sampled-data loop"),

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import transverse as tv
+from transverse.report import default_initial
 from transverse.vehicles import CarTrailers, UnicycleTrailers
 
 
@@ -127,6 +128,26 @@ def test_a_train_tracks_within_precision_sampled_at_1kHz(veh, ref_name, precisio
         assert residual[:, axles:].max() <= 1e-2 * max(1.0, turning)
     assert np.abs(veh.hitch_angles(res.q)).max() < np.pi / 2
     assert not veh.domain_violation(res.q).any()
+
+
+@pytest.mark.parametrize("ref_name", ["still", "line", "circle"])
+def test_a_train_started_inside_its_tube_is_held_by_the_first_tube(ref_name):
+    """From a start inside the target tube (last axle 0.14 m off), the n = 5 train's 1 kHz
+    loop blew up within 0.2 s when the first tube was the target one (first_tube=1): the
+    angles had to travel to their steady state through badly conditioned points with the
+    reference's motion measured in the small tube. The default first tube for n >= 5, three
+    times the target, holds, and the bound after the transient is the same."""
+    veh = UnicycleTrailers([0.6, 0.6])
+    ref = tv.Reference.builtin(ref_name)
+    q0 = default_initial(veh, ref.at(0.0).pose, offset=(0.1, -0.1, 0.1))
+    tracker = train_tracker(veh, 0.3)
+    assert tracker.first_tube == 3.0
+    res = tv.simulate(tracker, ref, q0, 20.0, rate=1000.0)
+    assert res.errors.position[res.t >= 10.0].max() <= 0.3
+    assert not veh.domain_violation(res.q).any()
+    with pytest.raises(tv.NonFiniteError, match="blew up"):
+        tv.simulate(tv.Tracker.for_vehicle(veh, 0.3, first_tube=1.0), ref, q0, 20.0,
+                    rate=1000.0)
 
 
 def test_the_constraint_check_sees_a_skid():

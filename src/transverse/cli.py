@@ -88,6 +88,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="chart trackers: the first tube fits the initial error and "
                             "shrinks to the precision at this rate; 0 for a fixed tube "
                             "(default 0.5)")
+    track.add_argument("--first-tube", type=float, default=None, metavar="FACTOR",
+                       help="chart trackers: the first tube is at least FACTOR times the "
+                            "target one (default 1, or 3 for chains of n >= 5: trains)")
     track.add_argument("--physics", action="store_true",
                        help="drive a MuJoCo robot (motors of finite torque, tyre friction) "
                             "instead of the kinematic model; sampled-data at --rate "
@@ -250,6 +253,8 @@ def _track(args) -> int:
     if not args.funnel_rate >= 0:  # also refuses nan
         raise ParameterError(f"--funnel-rate must be >= 0, got {args.funnel_rate}")
     options["funnel_rate"] = args.funnel_rate or None
+    if args.first_tube is not None:
+        options["first_tube"] = args.first_tube
     tracker = Tracker.for_vehicle(args.vehicle, positive(args.precision, "--precision"),
                                   chart=args.chart, gain=positive(args.gain, "--gain"),
                                   **options, **params)

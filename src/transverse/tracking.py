@@ -142,7 +142,8 @@ class Tracker:
     def for_vehicle(cls, vehicle: str | Vehicle = "unicycle", precision: float = 0.2, *,
                     chart: str | None = None, gain: float = 1.0, tube_fraction: float = 0.9,
                     heading_bound: float = np.pi / 4, steer_bound: float | None = None,
-                    funnel_rate: float | None = 0.5, **vehicle_params) -> Tracker:
+                    funnel_rate: float | None = 0.5, first_tube: float | None = None,
+                    **vehicle_params) -> Tracker:
         """The tracker for a vehicle, given the precision wanted.
 
         Parameters
@@ -169,6 +170,13 @@ class Tracker:
             the precision at this rate (1/s), which keeps the transient's controls near
             those of the steady state; None for a fixed tube (see
             :meth:`ChartTracker.start`).
+        first_tube : float, optional
+            Chart trackers: the first tube's radius is at least this many times the target
+            one, even from a start inside it. Default 1 for n <= 4 and 3 for n >= 5, where
+            the transverse function's control gain is ~30x larger: the angles then find
+            their steady state in a wide tube, where the reference's motion costs less
+            (measured on a unicycle with 2 trailers: the 1 kHz loop holds from 12 of 12
+            starts, against 5 with 1).
         """
         if isinstance(vehicle, str):
             vehicle = make_vehicle(vehicle, **vehicle_params)
@@ -182,13 +190,17 @@ class Tracker:
         if chart == "se2":
             if vehicle.kind != "unicycle":
                 raise ParameterError(f"the se2 tracker is for the unicycle, not a {vehicle.kind}")
+            if first_tube is not None:
+                raise ParameterError("first_tube applies to chart trackers (the se2 one has "
+                                     "no funnel)")
             if steer_bound is not None:
                 raise ParameterError("steer_bound applies to a car")
             return SE2Tracker(vehicle, precision, gain=gain, tube_fraction=tube_fraction,
                               heading_bound=heading_bound)
         return ChartTracker(vehicle, vehicle.chart(chart), precision, gain=gain,
                             tube_fraction=tube_fraction, heading_bound=heading_bound,
-                            steer_bound=steer_bound, funnel_rate=funnel_rate)
+                            steer_bound=steer_bound, funnel_rate=funnel_rate,
+                            first_tube=first_tube)
 
     # --- the control law -----------------------------------------------------------------
     def controls(self, t, q, alpha, ref) -> tuple[np.ndarray, np.ndarray]:
@@ -435,7 +447,8 @@ class ChartTracker(Tracker):
 
     def __init__(self, vehicle: Vehicle, chart: Chart, precision: float, *, gain: float = 1.0,
                  tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
-                 steer_bound: float | None = None, funnel_rate: float | None = 0.5) -> None:
+                 steer_bound: float | None = None, funnel_rate: float | None = 0.5,
+                 first_tube: float | None = None) -> None:
         self.vehicle = vehicle
         self.chart = chart
         self.name = f"{vehicle.kind}-{chart.name}"
@@ -457,6 +470,12 @@ class ChartTracker(Tracker):
         self.n_angles = self.f.n_angles
         self.tube = _chain_tube(self.f, chart, self.vehicle)
         self.funnel_rate = None if funnel_rate is None else positive(funnel_rate, "funnel_rate")
+        if first_tube is None:
+            first_tube = 1.0 if chart.n <= 4 else 3.0
+        self.first_tube = positive(first_tube, "first_tube")
+        if self.first_tube < 1:
+            raise ParameterError(f"first_tube must be >= 1 (a multiple of the target tube), "
+                                 f"got {first_tube!r}")
         self._unit = unit
         self._limits = limits
         self._exponents = _chain_exponents(chart.n)
@@ -470,19 +489,21 @@ class ChartTracker(Tracker):
         """Size the first tube to the initial position error (the funnel, see Notes).
 
         With ``funnel_rate`` lambda the dilations move log-linearly from those of a tube
-        of radius max(0.9 precision, e0), e0 the robot's initial position error, to the
-        target ones: log a(t) = log a_inf + (log a_0 - log a_inf) e^{-lambda (t - t0)}, and
-        likewise b. The law compensates the known rate df/dt, so z' = K z still holds
-        exactly; the tube reaches the precision after ln(ln(a_0 / a_inf) / ln(1 /
-        tube_fraction)) / lambda seconds or so. In a batch each robot has its own first
-        tube, interpolated in log radius between dilations solved at radii a factor 1.5
-        apart, so robots in one batch do not affect each other.
+        of radius max(first_tube * tube_fraction * precision, e0), e0 the robot's initial
+        position error, to the target ones:
+        log a(t) = log a_inf + (log a_0 - log a_inf) e^{-lambda (t - t0)}, and likewise b.
+        The law compensates the known rate df/dt, so z' = K z still holds exactly; the tube
+        reaches the precision after ln(ln(a_0 / a_inf) / ln(1 / tube_fraction)) / lambda
+        seconds or so. In a batch each robot has its own first tube, interpolated in log
+        radius between dilations solved at radii a factor 1.5 apart, so robots in one batch
+        do not affect each other.
         """
         self.funnel = None
         if self.funnel_rate is None:
             return
         e0, _ = self.errors(np.asarray(q, dtype=float), np.asarray(ref_pose, dtype=float))
         target = self.tube_fraction * self.precision
+        e0 = np.maximum(e0, self.first_tube * target)
         if float(np.max(e0)) <= target:
             return
         if np.ndim(e0) == 0:
@@ -682,6 +703,7 @@ class ChartTracker(Tracker):
                 "construction": self.f.construction, "mu": list(self.f.mu),
                 **({"nu": list(self.f.nu)} if self.f.nu else {}),
                 "K": -self.gain, "funnel_rate": self.funnel_rate,
+                "first_tube": self.first_tube,
                 "tube_radius": self.tube.position_radius,
                 "tube_heading_bound": self.tube.heading_bound,
                 **({"tube_steer_bound": self.tube.steer_bound} if self.tube.steer_bound
