@@ -8,7 +8,9 @@ E_l = exp(mu_l sin(a_l) X_1 + nu_l cos(a_l) e_{l-1}) (``ChainTransverseFunction`
 
 - n = 5, 6: free (mu, nu) tuned by Nelder-Mead to minimise the control gain
   sup |E H^+| (n = 5) or to maximise sigma_min (n = 6) over a torus grid
-  (``research/issue4-conditioning/struct2.py``; a search run takes tens of minutes);
+  (``research/issue4-conditioning/struct2.py``; a search run takes tens of minutes;
+  ``transverse.search_coefficients(n, construction="exponential")`` runs the same kind of
+  search for the gain from the package);
 - n = 7, 8: the stored product coefficients, nu_l = mu_l^(l-2) (a free search at n = 7
   found only non-transverse candidates).
 
@@ -27,7 +29,6 @@ from scipy.optimize import brentq
 
 import transverse as tv
 from transverse.functions.chain import ChainTransverseFunction, stored_coefficients
-from transverse.functions.torus import torus_minimum
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "transverse" / "data" / "chain_mu.json"
 TUNED = {
@@ -50,15 +51,6 @@ def unit_size(mu, nu) -> ChainTransverseFunction:
     return scaled(brentq(lambda s: np.log(scaled(s).size), -3.0, 3.0, xtol=1e-12))
 
 
-def control_gain(system, f, points: int) -> float:
-    """sup over the torus of the 2-norm of E H^+, E = [I_2 0]: |(u1, u2)| per unit of (17)'s
-    right-hand side."""
-    def negative_gain(alpha):
-        Hp = np.linalg.pinv(tv.transversality_matrix(system, f, alpha))
-        return -np.linalg.svd(Hp[..., :2, :], compute_uv=False)[..., 0]
-    return -torus_minimum(negative_gain, f.n_angles, points_per_axis=points, refine=6).value
-
-
 def main(argv: list[str]) -> int:
     dims = [int(a) for a in argv] or [5, 6, 7, 8]
     table = json.loads(DATA.read_text())
@@ -73,9 +65,9 @@ def main(argv: list[str]) -> int:
         f = unit_size(mu, nu)
         system = tv.ChainSystem(n)
         cert = tv.certify(system, f)
-        gain = control_gain(system, f, POINTS[n])
-        product_gain = control_gain(system, tv.chain_transverse_function(n, construction="product"),
-                                    POINTS[n])
+        gain = tv.control_gain(system, f, points_per_axis=POINTS[n])
+        product = tv.chain_transverse_function(n, construction="product")
+        product_gain = tv.control_gain(system, product, points_per_axis=POINTS[n])
         print(f"n={n}: {origin}; sigma_min {cert.min_singular_value:.3e} (equilibrated "
               f"{cert.scaled_min_singular_value:.3e}), control gain {gain:.4g} against "
               f"{product_gain:.4g} for the product, holds {cert.holds}", flush=True)

@@ -329,3 +329,23 @@ def test_schur_complement_of_prop2_recursion(l):
     predicted = m ** (l - 1) / 2 + m ** (l - 2) * np.sin(a) * A + m * np.cos(a) * B
     np.testing.assert_allclose(np.linalg.det(H_full) / np.linalg.det(H_prev), predicted,
                                rtol=1e-8)
+
+
+def test_the_exponential_search_returns_a_certified_unit_function_no_worse_than_its_start():
+    """search_coefficients(construction="exponential") minimises the control gain from a
+    start (here the stored n = 4 product mu, nu_l = mu_l^(l-2)); a short run must return a
+    certified function of unit size whose gain is at most the start's (up to 2 %: the
+    search scores on its own grid and the result is rescaled to its refined size)."""
+    system = tv.ChainSystem(4)
+    mu = np.array(stored_coefficients("product")[4]["mu"])
+    start = ChainTransverseFunction(mu, construction="exponential")
+    result = tv.search_coefficients(4, construction="exponential", maxiter=30,
+                                    grid_budget=1_000)
+    f = ChainTransverseFunction(result.mu, construction="exponential", nu=result.nu)
+    assert result.holds and tv.certify(system, f).holds
+    assert result.size == pytest.approx(1.0, abs=1e-6)
+    assert result.control_gain == pytest.approx(tv.control_gain(system, f), rel=1e-9)
+    assert start.size == pytest.approx(1.0, abs=1e-3)  # the start is of unit size too
+    assert result.control_gain <= 1.02 * tv.control_gain(system, start)
+    with pytest.raises(tv.ParameterError, match="control gain"):
+        tv.search_coefficients(4, construction="exponential", score="raw")

@@ -25,6 +25,7 @@ from .functions import (
     TransverseFunction,
     certify,
     chain_transverse_function,
+    control_gain,
     search_coefficients,
     transversality_matrix,
 )
@@ -90,6 +91,7 @@ __all__ = [
     "__version__",
     "certify",
     "chain_transverse_function",
+    "control_gain",
     "larc",
     "lie_bracket",
     "make_vehicle",

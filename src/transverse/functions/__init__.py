@@ -1,7 +1,7 @@
 """Transverse functions on the torus and their certificates."""
 
 from .base import SymbolicTransverseFunction, TransverseFunction
-from .certify import Certificate, certify, transversality_matrix
+from .certify import Certificate, certify, control_gain, transversality_matrix
 from .chain import (
     ChainTransverseFunction,
     CoefficientSearch,
@@ -18,6 +18,7 @@ __all__ = [
     "TransverseFunction",
     "certify",
     "chain_transverse_function",
+    "control_gain",
     "search_coefficients",
     "stored_coefficients",
     "transversality_matrix",

@@ -28,6 +28,7 @@ AGREEMENT = 1e-2  # double vs 50-digit sigma_min at the worst point, relative
 __all__ = [
     "Certificate",
     "certify",
+    "control_gain",
     "matrix_scales",
     "scaled_singular_value",
     "smallest_singular_value",
@@ -39,6 +40,28 @@ def transversality_matrix(system: ControlAffineSystem, f: TransverseFunction, al
     """H(alpha) of equation (2), shape (..., n, m + n_angles)."""
     value, jac = f.value_and_jacobian(alpha)
     return np.concatenate([system.G(value), -jac], axis=-1)
+
+
+def control_gain(system: ControlAffineSystem, f: TransverseFunction, *,
+                 points_per_axis: int | None = None, refine: int = 6) -> float:
+    """sup over the torus of |E H(alpha)^+|_2, E selecting the system's inputs.
+
+    Law (4)/(17) solves H (u, alpha') = r for the smallest-norm solution, so this is the
+    largest control |u| per unit of the right-hand side r (which holds K x~ and the
+    perturbation). For a chain function dilated to tube size d it scales as d times the
+    unit-size value, in the tube's graded units: it is the figure to compare functions by
+    for the controls they need, where sigma_min(H) is not invariant under reparametrising
+    the torus. A grid, then refinement of its worst points (:func:`torus_minimum`).
+    """
+    m = system.m
+
+    def negative_gain(alpha):
+        pinv = np.linalg.pinv(transversality_matrix(system, f, alpha))
+        return -np.linalg.svd(pinv[..., :m, :], compute_uv=False)[..., 0]
+
+    points = points_per_axis or default_points_per_axis(f.n_angles, 20_000)
+    return -torus_minimum(negative_gain, f.n_angles, points_per_axis=points,
+                          refine=refine).value
 
 
 def matrix_scales(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

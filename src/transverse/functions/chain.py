@@ -35,6 +35,7 @@ from ..systems import ChainSystem
 from .base import TransverseFunction
 from .certify import (
     certify,
+    control_gain,
     matrix_scales,
     scaled_singular_value,
     smallest_singular_value,
@@ -152,6 +153,13 @@ class ChainTransverseFunction(TransverseFunction):
 
     def __hash__(self) -> int:
         return hash(self._key())
+
+    def with_scale(self, lam: float) -> ChainTransverseFunction:
+        """The coefficients dilated by ``lam`` (mu_l -> lam mu_l, nu_l -> lam^(l-2) nu_l),
+        which dilates the undilated function by lam; eps and eta are kept."""
+        nu = None if self.nu is None else np.asarray(self.nu) * lam ** np.arange(1, self.n - 1)
+        return ChainTransverseFunction(np.asarray(self.mu) * lam, self.eps, self.construction,
+                                       self.eta, nu=nu)
 
     def with_eps(self, eps: float, eta: float = 1.0) -> ChainTransverseFunction:
         """The same coefficients with other dilations eps and eta."""
@@ -353,8 +361,10 @@ def _size(f: ChainTransverseFunction) -> float:
 
 
 def _unit_scale(mu: np.ndarray, grid: np.ndarray, construction: str) -> float:
-    """lambda such that max over ``grid`` of |f(lambda mu)| = 1, from one grid evaluation."""
-    n = mu.size + 2
+    """lambda such that max over ``grid`` of |f| = 1 once f is dilated by lambda (mu_l ->
+    lambda mu_l, and nu_l -> lambda^(l-2) nu_l), from one grid evaluation. ``mu`` holds
+    every coefficient of the construction."""
+    n = mu.size // (2 if construction == "exponential" else 1) + 2
     values, _ = CONSTRUCTIONS[construction](grid, tuple(mu))
     r = chain_weights(n)
     sq = values**2
@@ -387,6 +397,10 @@ class CoefficientSearch:
         Wall time of the search.
     evaluations : int
         Objective evaluations of the optimiser.
+    nu : tuple of float or None
+        ``"exponential"``: the cos amplitudes nu_3..nu_n (unit size).
+    control_gain : float or None
+        ``"exponential"``: the searched score, :func:`control_gain` of the result.
     """
 
     n: int
@@ -397,11 +411,14 @@ class CoefficientSearch:
     size: float
     seconds: float
     evaluations: int
+    nu: tuple[float, ...] | None = None
+    control_gain: float | None = None
 
 
 def search_coefficients(
-    n: int, *, construction: str = "product", score: str = "raw", grid_budget: int = 4_000,
-    refine: int = 8, scan: int = 21,
+    n: int, *, construction: str = "product", score: str | None = None,
+    grid_budget: int = 4_000, refine: int = 8, scan: int = 21, start=None,
+    maxiter: int | None = None,
 ) -> CoefficientSearch:
     """Search mu_3..mu_n maximising the worst-case smallest singular value of H.
 
@@ -416,20 +433,34 @@ def search_coefficients(
     ----------
     n : int
         Chain dimension, 3 <= n.
-    construction : {"product", "paper"}
-        See :class:`ChainTransverseFunction`.
-    score : {"raw", "equilibrated"}
-        ``"raw"``: sigma_min of H itself (the criterion above). ``"equilibrated"``: sigma_min
-        of H with fixed row and column scales (what :func:`certify` decides ``holds`` on),
-        for dimensions where the raw value is too small to certify (n = 8).
+    construction : {"product", "paper", "exponential"}
+        See :class:`ChainTransverseFunction`. ``"exponential"`` is searched differently:
+        Nelder-Mead over log(mu, nu) from ``start``, minimising the :func:`control_gain`
+        of the unit-size function (score ``"gain"``, its only score).
+    score : {"raw", "equilibrated", "gain"}, optional
+        ``"raw"`` (default for product and paper): sigma_min of H itself (the criterion
+        above). ``"equilibrated"``: sigma_min of H with fixed row and column scales (what
+        :func:`certify` decides ``holds`` on), for dimensions where the raw value is too
+        small to certify (n = 8). ``"gain"``: see ``construction``.
     grid_budget : int
         Grid points of each score evaluation.
     refine : int
         Local refinements of each score evaluation (see :func:`torus_minimum`).
     scan : int
         Values of each new ratio tried, over log ratios in [0, 5].
+    start : (mu, nu), optional
+        ``"exponential"``: the starting amplitudes (default the stored product mu, with
+        nu_l = mu_l^(l-2)).
+    maxiter : int, optional
+        ``"exponential"``: Nelder-Mead iterations (default 400 per parameter).
     """
     n = _check_n(n)
+    if construction == "exponential":
+        if score not in (None, "gain"):
+            raise ParameterError(f"the exponential construction is searched for the "
+                                 f"control gain (score='gain'), not {score!r}")
+        return _search_exponential(n, start, grid_budget, refine, maxiter)
+    score = score or "raw"
     if score not in ("raw", "equilibrated"):
         raise ParameterError(f"score must be 'raw' or 'equilibrated', got {score!r}")
     t0 = time.perf_counter()
@@ -481,6 +512,56 @@ def search_coefficients(
                              ChainTransverseFunction(mu, 1.0, construction).size,
                              time.perf_counter() - t0,
                              evaluations)
+
+
+def _search_exponential(n, start, grid_budget, refine, maxiter) -> CoefficientSearch:
+    t0 = time.perf_counter()
+    if start is None:
+        mu0 = np.asarray(stored_coefficients("product")[n]["mu"]) if n <= MAX_STORED_N else None
+        if mu0 is None:
+            raise DimensionError(f"no stored product coefficients to start from at n = {n}; "
+                                 "pass start=(mu, nu)")
+        start = (mu0, mu0 ** np.arange(1, n - 1))
+    mu0, nu0 = (_coefficient_array(v, name) for v, name in zip(start, ("mu", "nu"),
+                                                                  strict=True))
+    if mu0.size != n - 2 or nu0.size != n - 2:
+        raise ShapeError(f"start must be (mu, nu) with n-2 = {n - 2} entries each")
+    system = ChainSystem(n)
+    k = n - 2
+    grid = torus_grid(k, default_points_per_axis(k, 4 * grid_budget))
+    points = max(4, int(grid_budget ** (1 / k)))
+    powers = np.arange(1, n - 1)
+    evaluations = 0
+
+    def unit(log_coefficients):
+        coefficients = np.exp(log_coefficients)
+        lam = _unit_scale(coefficients, grid, "exponential")
+        return ChainTransverseFunction(coefficients[:k] * lam, 1.0, "exponential",
+                                       nu=coefficients[k:] * lam**powers)
+
+    def log_gain(log_coefficients):
+        nonlocal evaluations
+        evaluations += 1
+        with np.errstate(all="ignore"):
+            try:
+                value = control_gain(system, unit(log_coefficients), points_per_axis=points,
+                                     refine=refine)
+            except (np.linalg.LinAlgError, ValueError):
+                return 1e3
+        return float(np.log(value)) if np.isfinite(value) else 1e3
+
+    x0 = np.log(np.concatenate([np.abs(mu0), np.abs(nu0)]))
+    result = minimize(log_gain, x0, method="Nelder-Mead",
+                      options={"maxiter": maxiter or 400 * x0.size, "xatol": 1e-4,
+                               "fatol": 1e-6, "adaptive": True})
+    f = unit(result.x)
+    # The grid can miss the peak of |f|: fix the scale on the refined size.
+    log_lam = brentq(lambda s: np.log(f.with_scale(np.exp(s)).size), -0.5, 0.5, xtol=1e-10)
+    f = f.with_scale(np.exp(log_lam))
+    cert = certify(system, f)
+    return CoefficientSearch(n, f.mu, "exponential", cert.min_singular_value, cert.holds,
+                             f.size, time.perf_counter() - t0, evaluations, nu=f.nu,
+                             control_gain=control_gain(system, f))
 
 
 @cache
