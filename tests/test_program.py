@@ -4,6 +4,7 @@ derivatives of the expanded expressions, and their lambdified form evaluates the
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import sympy as sp
 
 from transverse._program import Program
@@ -34,3 +35,15 @@ def test_derivatives_through_assignments_equal_those_of_the_expanded_expression(
     assert len(program.needed([a])) == 1
     np.testing.assert_allclose(program.lambdify((x, y, t), outputs, "math")(0.3, -0.2, 0.7),
                                exact(0.3, -0.2, 0.7), rtol=1e-12)
+
+
+def test_a_derivative_key_is_bound_to_its_field():
+    # Derivatives of the assignments are shared per key; a second field under the same key
+    # would silently reuse the first one's, so it is refused.
+    x, y = sp.symbols("x y", real=True)
+    program = Program((x, y))
+    a = program.let(sp.sin(x) * y)
+    da = program.lambdify((x, y), [program.derivative(a, {x: 1}, "k")])
+    assert da(0.4, 2.0)[0] == pytest.approx(np.cos(0.4) * 2.0)
+    with pytest.raises(ValueError, match="another field"):
+        program.derivative(a, {y: 1}, "k")

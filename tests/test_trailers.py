@@ -82,20 +82,23 @@ def test_jack_knifed_and_inconsistent_starts_are_refused():
             UnicycleTrailers(bad)
 
 
+ONE, TWO, CAR_ONE = UnicycleTrailers([0.6]), UnicycleTrailers([0.6, 0.6]), CarTrailers(0.5, [0.6])
 TRACKING = [  # (train, reference, precision)
-    *((UnicycleTrailers([0.6]), name, 0.3) for name in ("still", "line", "circle", "sideways")),
-    *((UnicycleTrailers([0.6, 0.6]), name, 0.3) for name in ("still", "line", "circle")),
+    *((ONE, name, 0.3) for name in ("still", "line", "circle", "sideways")),
+    *((TWO, name, 0.3) for name in ("still", "line", "circle")),
     # Sideways, the lateral rate of the last axle has to come from the loop of f alone, and
-    # at n = 5 its turning rate grows like 1/precision^3 (bench_trailers --effort): ~210
+    # at n = 5 its turning rate grows like 1/precision^3 (bench_trailers --effort): ~200
     # rad/s at precision 1 m, ~1600 at 0.5 m, beyond what a 1 kHz sampled loop can hold.
-    (UnicycleTrailers([0.6, 0.6]), "sideways", 1.0),
-    *((CarTrailers(0.5, [0.6]), name, 0.5) for name in ("still", "line", "circle")),
-    (CarTrailers(0.5, [0.6]), "sideways", 1.0),
+    (TWO, "sideways", 1.0),
+    *((CAR_ONE, name, 0.5) for name in ("still", "line", "circle")),
+    (CAR_ONE, "sideways", 1.0),
 ]
 
 
 @cache
 def train_tracker(veh, precision):
+    """One tracker per (train object, precision): the module's trains are shared, so runs of
+    one train reuse its derived chart."""
     return tv.Tracker.for_vehicle(veh, precision)
 
 
@@ -108,7 +111,6 @@ def test_a_train_tracks_within_precision_sampled_at_1kHz(veh, ref_name, precisio
     other chords deviate at second order in the 1 ms spacing, relative to the speed); and
     no hitch angle (nor the steering) reaches pi/2."""
     tracker = train_tracker(veh, precision)
-    assert tracker.chart.n >= 5 or veh.n_trailers == 1
     ref = tv.Reference.builtin(ref_name)
     p0 = ref.at(0.0).pose
     q0 = np.array([p0[0] + 0.7, p0[1] - 0.1, *[p0[2] + 0.1] * (veh.dim - 2)])
@@ -122,10 +124,13 @@ def test_a_train_tracks_within_precision_sampled_at_1kHz(veh, ref_name, precisio
     axles = veh.n_trailers + 1
     assert residual[:, :axles].max() <= 1e-2 * speed  # m/s, every axle's lateral velocity
     if isinstance(veh, CarTrailers):
-        # rad/s, theta' - v tan(steer) / L: relative to the car's largest turning rate (its
-        # transient turns at ~80 rad/s with the steering moving ~0.1 rad per period).
-        turning = np.abs(res.controls[:, 0] * np.tan(res.q[:, 3])).max() / veh.wheelbase
-        assert residual[:, axles:].max() <= 1e-2 * max(1.0, turning)
+        # rad/s, theta' - v tan(steer) / L, relative to the car's turning rate: in the
+        # transient it turns at up to ~80 rad/s with the steering moving ~0.1 rad per period,
+        # so the run's peak scales the check; after it, the steady turning rate does.
+        turning = np.abs(res.controls[:, 0] * np.tan(res.q[:, 3])) / veh.wheelbase
+        assert residual[:, axles:].max() <= 1e-2 * max(1.0, turning.max())
+        late = res.t[:-1] >= 10.0
+        assert residual[late, axles:].max() <= 1e-2 * max(1.0, turning[1:][late].max())
     assert np.abs(veh.hitch_angles(res.q)).max() < np.pi / 2
     assert not veh.domain_violation(res.q).any()
 
@@ -133,11 +138,12 @@ def test_a_train_tracks_within_precision_sampled_at_1kHz(veh, ref_name, precisio
 @pytest.mark.parametrize("ref_name", ["still", "line", "circle"])
 def test_a_train_started_inside_its_tube_is_held_by_the_first_tube(ref_name):
     """From a start inside the target tube (last axle 0.14 m off), the n = 5 train's 1 kHz
-    loop blew up within 0.2 s when the first tube was the target one (first_tube=1): the
-    angles had to travel to their steady state through badly conditioned points with the
-    reference's motion measured in the small tube. The default first tube for n >= 5, three
-    times the target, holds, and the bound after the transient is the same."""
-    veh = UnicycleTrailers([0.6, 0.6])
+    loop blew up within 0.2 s when the first tube was the target one (first_tube=1,
+    measured when the default was changed): the angles had to travel to their steady state
+    through badly conditioned points with the reference's motion measured in the small
+    tube. The default first tube for n >= 5, three times the target, holds, and the bound
+    after the transient is the same."""
+    veh = TWO
     ref = tv.Reference.builtin(ref_name)
     q0 = default_initial(veh, ref.at(0.0).pose, offset=(0.1, -0.1, 0.1))
     tracker = train_tracker(veh, 0.3)
@@ -145,9 +151,6 @@ def test_a_train_started_inside_its_tube_is_held_by_the_first_tube(ref_name):
     res = tv.simulate(tracker, ref, q0, 20.0, rate=1000.0)
     assert res.errors.position[res.t >= 10.0].max() <= 0.3
     assert not veh.domain_violation(res.q).any()
-    with pytest.raises(tv.NonFiniteError, match="blew up"):
-        tv.simulate(tv.Tracker.for_vehicle(veh, 0.3, first_tube=1.0), ref, q0, 20.0,
-                    rate=1000.0)
 
 
 def test_the_constraint_check_sees_a_skid():

@@ -34,6 +34,7 @@ class Program:
         self._values: dict[sp.Symbol, sp.Expr] = {}
         self._order: dict[sp.Symbol, int] = {}
         self._derivatives: dict[str, dict[sp.Symbol, sp.Expr]] = {}
+        self._fields: dict[str, dict[sp.Symbol, sp.Expr]] = {}
 
     def let(self, expr) -> sp.Expr:
         """Name ``expr`` (returned as is if it is a number or a single symbol)."""
@@ -53,20 +54,18 @@ class Program:
         """The derivative of ``expr`` along the field ``direction`` (input -> component).
 
         ``key`` names the field: derivatives of the assignments are kept per key and shared
-        by later calls with the same key (pass the same field with it).
+        by later calls with the same key, which must pass the same field (ValueError if
+        not: a stale memo would silently give another field's derivative).
         """
         expr = sp.sympify(expr)
+        field = {q: sp.sympify(v) for q, v in direction.items()}
+        if self._fields.setdefault(key, field) != field:
+            raise ValueError(f"derivative key {key!r} was used with another field")
         memo = self._derivatives.setdefault(key, {})
-        pending, stack = set(), self._named(expr)
-        while stack:  # every assignment expr depends on, not yet differentiated
-            s = stack.pop()
-            if s in memo or s in pending:
-                continue
-            pending.add(s)
-            stack.extend(self._named(self._values[s]))
-        for s in sorted(pending, key=self._order.__getitem__):
-            memo[s] = self.let(self._direct(self._values[s], direction, memo))
-        return self._direct(expr, direction, memo)
+        pending = [s for s, _ in self.needed([expr]) if s not in memo]
+        for s in pending:  # in program order: each after the names it uses
+            memo[s] = self.let(self._direct(self._values[s], field, memo))
+        return self._direct(expr, field, memo)
 
     def _direct(self, expr, direction, memo) -> sp.Expr:
         terms = [expr.diff(q) * v for q, v in direction.items() if v != 0 and expr.has(q)]

@@ -439,7 +439,7 @@ class ChartTracker(Tracker):
     vehicle : Vehicle
     chart : Chart
         From the vehicle's configuration relative to the reference to a (2, n) chain.
-    precision, gain, tube_fraction, heading_bound, steer_bound : float
+    precision, gain, tube_fraction, heading_bound, steer_bound, funnel_rate, first_tube
         See :meth:`Tracker.for_vehicle`. The function is Prop. 2's with both chain
         dilations (eps, eta) chosen so that the tube's position radius is
         ``tube_fraction * precision`` and it is as wide as the angle bounds allow.
@@ -470,6 +470,9 @@ class ChartTracker(Tracker):
         self.n_angles = self.f.n_angles
         self.tube = _chain_tube(self.f, chart, self.vehicle)
         self.funnel_rate = None if funnel_rate is None else positive(funnel_rate, "funnel_rate")
+        if first_tube is not None and self.funnel_rate is None:
+            raise ParameterError("first_tube sizes the funnel's first tube; it needs a "
+                                 "funnel_rate")
         if first_tube is None:
             first_tube = 1.0 if chart.n <= 4 else 3.0
         self.first_tube = positive(first_tube, "first_tube")
@@ -517,7 +520,7 @@ class ChartTracker(Tracker):
         table = np.array([np.log(_chain_dilation(self._unit, self.chart.position,
                                                  self._limits, float(f"{r:.6g}")))
                           for r in radii])  # a few radii, not a loop over robots
-        log_e = np.log(np.maximum(e0, target))
+        log_e = np.log(e0)
         log_eps = np.interp(log_e, np.log(radii), table[:, 0])
         log_b = np.interp(log_e, np.log(radii), table[:, 0] + table[:, 1])
         self.funnel = (float(t), (log_eps - self._log_target[0],

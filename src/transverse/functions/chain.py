@@ -8,11 +8,14 @@ by factors of 1e3 to 1e13; and the product of the exact group exponentials of wh
 factor is the truncation (``"exponential"``), better conditioned for n >= 5 (see
 :class:`ChainTransverseFunction`).
 
-The seed only says that suitable coefficients mu_3..mu_n exist. They are searched here:
-maximise the smallest singular value of H(alpha) over the torus, for the function scaled to
-unit size (max over the torus of |f| = 1), so that eps is an error size: for eps <= 1,
-|f_eps(alpha)| <= eps for every alpha. The coefficients found are committed in
-``transverse/data/chain_mu.json``; ``scripts/search_chain_coefficients.py`` regenerates them.
+The seed only says that suitable coefficients mu_3..mu_n exist. They are searched here, for
+the function scaled to unit size (max over the torus of |f| = 1), so that eps is an error
+size: for eps <= 1, |f_eps(alpha)| <= eps for every alpha. The product's maximise the
+smallest singular value of H(alpha) over the torus; the exponential construction's
+amplitudes (mu, nu) minimise the control gain sup |E H^+| (n = 5; n = 6 was tuned for
+sigma_min, n = 7, 8 reuse the product's mu). All are committed in
+``transverse/data/chain_mu.json``: ``scripts/search_chain_coefficients.py`` regenerates the
+product's, ``scripts/exponential_coefficients.py`` the exponential ones from their starts.
 """
 
 from __future__ import annotations
@@ -92,7 +95,9 @@ class ChainTransverseFunction(TransverseFunction):
     construction : {"product", "paper", "exponential"}
         ``"paper"``: the recursion above, as printed. ``"product"`` (default): the same
         factors multiplied in the chain's group without truncating at each level (see
-        :func:`_product_form`); identical to ``"paper"`` for n <= 4. For n >= 6 the printed
+        :func:`_product_form`); identical to ``"paper"`` for n <= 4 (the stored default of
+        :func:`chain_transverse_function` for n <= 4; ``"exponential"`` is for n = 5..8).
+        For n >= 6 the printed
         recursion is transverse only for super-exponentially separated mu (mu_6 / mu_5 ~
         1e3, mu_7 / mu_6 ~ 1e13), unusable in floating point; the product is transverse
         with mu_l / mu_{l-1} ~ 4-6. ``"exponential"``: the product of the group
@@ -149,7 +154,9 @@ class ChainTransverseFunction(TransverseFunction):
         return (self.construction, self.coefficients, self.eps, self.eta)
 
     def __eq__(self, other) -> bool:
-        return isinstance(other, ChainTransverseFunction) and self._key() == other._key()
+        if not isinstance(other, ChainTransverseFunction):
+            return NotImplemented
+        return self._key() == other._key()
 
     def __hash__(self) -> int:
         return hash(self._key())
@@ -360,12 +367,14 @@ def _size(f: ChainTransverseFunction) -> float:
     return -res.value
 
 
-def _unit_scale(mu: np.ndarray, grid: np.ndarray, construction: str) -> float:
-    """lambda such that max over ``grid`` of |f| = 1 once f is dilated by lambda (mu_l ->
-    lambda mu_l, and nu_l -> lambda^(l-2) nu_l), from one grid evaluation. ``mu`` holds
-    every coefficient of the construction."""
-    n = mu.size // (2 if construction == "exponential" else 1) + 2
-    values, _ = CONSTRUCTIONS[construction](grid, tuple(mu))
+def _unit_scale(coefficients: np.ndarray, grid: np.ndarray, construction: str) -> float:
+    """The dilation lambda giving max over ``grid`` of |f| = 1, from one grid evaluation.
+
+    Dilating f by lambda is mu_l -> lambda mu_l (and nu_l -> lambda^(l-2) nu_l);
+    ``coefficients`` holds every coefficient of the construction.
+    """
+    n = coefficients.size // (2 if construction == "exponential" else 1) + 2
+    values, _ = CONSTRUCTIONS[construction](grid, tuple(coefficients))
     r = chain_weights(n)
     sq = values**2
 
@@ -386,7 +395,7 @@ class CoefficientSearch:
     mu : tuple of float
         Coefficients mu_3..mu_n, scaled so that max |f| = 1 over the torus.
     construction : str
-        ``"product"`` or ``"paper"``.
+        ``"product"``, ``"paper"`` or ``"exponential"``.
     min_singular_value : float
         Smallest singular value of H over the torus (from :func:`certify`).
     holds : bool
@@ -420,7 +429,9 @@ def search_coefficients(
     grid_budget: int = 4_000, refine: int = 8, scan: int = 21, start=None,
     maxiter: int | None = None,
 ) -> CoefficientSearch:
-    """Search mu_3..mu_n maximising the worst-case smallest singular value of H.
+    """Search coefficients: for the product and the paper's recursion mu_3..mu_n
+    maximising the worst-case smallest singular value of H; for the exponential
+    construction (mu, nu) minimising :func:`control_gain`.
 
     The score of a candidate is sigma_min(H) over the torus (coarse grid, then batched local
     refinement) for the function scaled to unit size; the scale is fixed by that
@@ -515,6 +526,13 @@ def search_coefficients(
 
 
 def _search_exponential(n, start, grid_budget, refine, maxiter) -> CoefficientSearch:
+    """:func:`search_coefficients` for ``"exponential"``: Nelder-Mead on log(mu, nu).
+
+    The overall scale is one redundant direction (``unit`` removes it); it costs the
+    simplex one dimension, which is simpler than a chart of the ratios. Signs of the start
+    are dropped: flipping mu_l or nu_l is a_l -> -a_l or pi - a_l, a reparametrisation of
+    the torus, which does not change the gain.
+    """
     t0 = time.perf_counter()
     if start is None:
         mu0 = np.asarray(stored_coefficients("product")[n]["mu"]) if n <= MAX_STORED_N else None
@@ -526,6 +544,9 @@ def _search_exponential(n, start, grid_budget, refine, maxiter) -> CoefficientSe
                                                                   strict=True))
     if mu0.size != n - 2 or nu0.size != n - 2:
         raise ShapeError(f"start must be (mu, nu) with n-2 = {n - 2} entries each")
+    if not (np.all(mu0 != 0) and np.all(nu0 != 0)):
+        raise ParameterError("start amplitudes must be non-zero (a zero one is not "
+                             "transverse)")
     system = ChainSystem(n)
     k = n - 2
     grid = torus_grid(k, default_points_per_axis(k, 4 * grid_budget))
@@ -624,7 +645,7 @@ def chain_transverse_function(
     eps = positive(eps, "eps")
     if mu is None:
         if nu is not None:
-            raise ParameterError("nu is given with mu")
+            raise ParameterError("nu is given without mu")
         if construction == "paper":
             raise ParameterError("no coefficients are stored for construction 'paper'; pass mu")
         table = stored_coefficients(construction)
@@ -637,4 +658,5 @@ def chain_transverse_function(
                                        nu=entry.get("nu"))
     if len(mu) != n - 2:
         raise ShapeError(f"mu must have n-2 = {n - 2} entries for n = {n}, got {len(mu)}")
-    return ChainTransverseFunction(mu, eps, construction or "product", nu=nu)
+    default = "exponential" if nu is not None else "product"
+    return ChainTransverseFunction(mu, eps, construction or default, nu=nu)
