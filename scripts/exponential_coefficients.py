@@ -40,15 +40,10 @@ POINTS = {5: 30, 6: 14, 7: 8, 8: 6}
 
 
 def unit_size(mu, nu) -> ChainTransverseFunction:
-    """Dilate (mu, nu) to max |f| = 1: mu_l * lam, nu_l * lam^(l-2)."""
-    n = len(mu) + 2
-
-    def scaled(log_lam):
-        lam = np.exp(log_lam)
-        return ChainTransverseFunction(np.asarray(mu) * lam, 1.0, "exponential",
-                                       nu=np.asarray(nu) * lam ** np.arange(1, n - 1))
-
-    return scaled(brentq(lambda s: np.log(scaled(s).size), -3.0, 3.0, xtol=1e-12))
+    """Dilate (mu, nu) to max |f| = 1 (``with_scale``: mu_l * lam, nu_l * lam^(l-2))."""
+    f = ChainTransverseFunction(mu, 1.0, "exponential", nu=nu)
+    log_lam = brentq(lambda s: np.log(f.with_scale(np.exp(s)).size), -3.0, 3.0, xtol=1e-12)
+    return f.with_scale(np.exp(log_lam))
 
 
 def main(argv: list[str]) -> int:

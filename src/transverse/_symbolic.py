@@ -49,8 +49,13 @@ def lambdify_matrix(
     exprs: sp.Matrix, args: Sequence[sp.Symbol]
 ) -> Callable[..., np.ndarray]:
     """Lambdify an (r x c) matrix into ``fn(*arrays) -> (..., r, c)``, broadcast as above."""
-    rows, cols = exprs.shape
-    flat = lambdify_vector(sp.Matrix(list(exprs)), args)
+    return as_matrix_function(lambdify_vector(sp.Matrix(list(exprs)), args), exprs.shape)
+
+
+def as_matrix_function(flat: Callable[..., np.ndarray], shape: tuple[int, int]
+                       ) -> Callable[..., np.ndarray]:
+    """Wrap ``flat(*arrays) -> (..., r c)`` (row-major) into ``fn(*arrays) -> (..., r, c)``."""
+    rows, cols = shape
 
     def fn(*arrays):
         out = flat(*arrays)

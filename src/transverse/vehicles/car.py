@@ -13,6 +13,14 @@ from .chart import Chart
 __all__ = ["Car"]
 
 
+def front_wheel_residual(dq, mid, wheelbase: float):
+    """theta' - v tan(steer) / L on chords of q = (x, y, theta, steer, ...): the front
+    wheels' no-slip constraint, with v the rear axle's chord speed along its heading."""
+    th, phi = mid[..., 2], mid[..., 3]
+    v = dq[..., 0] * np.cos(th) + dq[..., 1] * np.sin(th)
+    return dq[..., 2] - v * np.tan(phi) / wheelbase
+
+
 class Car(Vehicle):
     """x' = v cos theta, y' = v sin theta, theta' = v tan(steer) / L, steer' = steer_rate.
 
@@ -53,11 +61,9 @@ class Car(Vehicle):
     def constraint_residual(self, t, q):
         """Lateral velocity of the rear axle and theta' - v tan(steer) / L, (T-1, ..., 2)."""
         dq, mid = self._chords(t, q)
-        dx, dy, dth = dq[..., 0], dq[..., 1], dq[..., 2]
-        th, phi = mid[..., 2], mid[..., 3]
-        v = dx * np.cos(th) + dy * np.sin(th)
+        dx, dy, th = dq[..., 0], dq[..., 1], mid[..., 2]
         lateral = -dx * np.sin(th) + dy * np.cos(th)
-        return np.stack([lateral, dth - v * np.tan(phi) / self.wheelbase], axis=-1)
+        return np.stack([lateral, front_wheel_residual(dq, mid, self.wheelbase)], axis=-1)
 
     def check_domain(self, q, name="initial configuration"):
         check_angles_below(np.asarray(q, dtype=float), [3], ["steer"], name)

@@ -26,7 +26,7 @@ import numpy as np
 import sympy as sp
 
 from .._program import Program
-from .._symbolic import broadcast_components
+from .._symbolic import as_matrix_function, broadcast_components
 from .._validate import as_batch
 from ..errors import DomainError
 from .base import Vehicle
@@ -110,15 +110,8 @@ class Chart:
 
     @cached_property
     def _jac(self):
-        flat = broadcast_components(self.program.lambdify(self.symbols,
-                                                          list(self.jacobian_expr)))
-        shape = self.jacobian_expr.shape
-
-        def fn(*arrays):
-            out = flat(*arrays)
-            return out.reshape((*out.shape[:-1], *shape))
-
-        return fn
+        flat = self.program.lambdify(self.symbols, list(self.jacobian_expr))
+        return as_matrix_function(broadcast_components(flat), self.jacobian_expr.shape)
 
     @cached_property
     def _terms_math(self):

@@ -20,6 +20,7 @@ from .._program import Program
 from .._validate import positive
 from ..errors import DomainError, ParameterError
 from .base import Vehicle, rectangle
+from .car import front_wheel_residual
 from .chart import Chart
 
 __all__ = ["CarTrailers", "UnicycleTrailers", "flat_output_chart"]
@@ -249,9 +250,7 @@ class CarTrailers(_Train):
         constraint theta' - v tan(steer) / L, (T-1, ..., N+2)."""
         lateral = super().constraint_residual(t, q)
         dq, mid = self._chords(np.asarray(t, dtype=float), np.asarray(q, dtype=float))
-        th, phi = mid[..., 2], mid[..., 3]
-        v = dq[..., 0] * np.cos(th) + dq[..., 1] * np.sin(th)
-        front = dq[..., 2] - v * np.tan(phi) / self.wheelbase
+        front = front_wheel_residual(dq, mid, self.wheelbase)
         return np.concatenate([lateral, front[..., None]], axis=-1)
 
     def describe(self) -> dict:
