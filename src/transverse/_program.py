@@ -29,9 +29,7 @@ class Program:
 
     def __init__(self, inputs: Sequence[sp.Symbol]) -> None:
         self.inputs = tuple(inputs)
-        self._inputs = set(self.inputs)
-        self._names: list[sp.Symbol] = []
-        self._values: dict[sp.Symbol, sp.Expr] = {}
+        self._values: dict[sp.Symbol, sp.Expr] = {}  # in program order
         self._order: dict[sp.Symbol, int] = {}
         self._derivatives: dict[str, dict[sp.Symbol, sp.Expr]] = {}
         self._fields: dict[str, dict[sp.Symbol, sp.Expr]] = {}
@@ -41,9 +39,8 @@ class Program:
         expr = sp.sympify(expr)
         if expr.is_Atom:
             return expr
-        name = sp.Symbol(f"p_{len(self._names)}_")
-        self._order[name] = len(self._names)
-        self._names.append(name)
+        name = sp.Symbol(f"p_{len(self._values)}_")
+        self._order[name] = len(self._values)
         self._values[name] = expr
         return name
 
