@@ -11,7 +11,7 @@ from PIL import Image
 from transverse import plotting
 from transverse.errors import ParameterError
 from transverse.simulate import simulate
-from transverse.tracking import Tracker
+from transverse.trackers import Tracker
 
 
 @pytest.fixture(scope="module")

@@ -116,13 +116,17 @@ def test_the_funnel_keeps_z_equals_expm_Kt_while_the_tube_shrinks(kind):
     ref = tv.Reference.builtin("sideways")
     res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.4), 3.0,
                       rtol=1e-11, atol=1e-12)
-    assert tracker.funnel is not None
-    scale0, _ = tracker.dilation(0.0)
-    assert scale0[0] > 2 * tracker.f._scale[0]  # the first tube is wider
+    assert tracker.tube.schedule is not None
+    a0, _, rate_a, _ = tracker.tube.size(0.0)
+    assert a0 > 2 * tracker.eps and rate_a < 0  # the first tube is wider, and shrinks
     z = tracker.z(res.t, res.q, res.alpha, res.reference.pose)
     predicted = np.stack([expm(tracker.law.K * (t - res.t[0])) @ z[0] for t in res.t])
     np.testing.assert_allclose(z, predicted, atol=1e-6 * np.abs(z[0]).max())
-    np.testing.assert_allclose(tracker.dilation(1e3)[0], tracker.f._scale, rtol=1e-12)
+    # the funnel closes on the target tube: f is then the tracker's own function
+    alpha = np.random.default_rng(0).uniform(0, 2 * np.pi, (50, tracker.n_angles))
+    np.testing.assert_allclose(tracker.transverse_value(1e3, alpha), tracker.f.value(alpha),
+                               rtol=1e-12)
+    assert tracker.tube.size(1e3)[2:] == (0.0, 0.0)
 
 
 @pytest.mark.parametrize("ref_name", ["sideways", "spin", "figure8", "still"])
@@ -292,10 +296,10 @@ def test_predict_pose_follows_a_constant_body_twist_exactly():
     for name in ("circle", "line", "still"):
         ref = tv.Reference.builtin(name)
         state = ref.at(np.array([1.0, 3.0]))
-        pose, twist = tv.tracking.reference_arrays(state)
-        np.testing.assert_allclose(tv.tracking.predict_pose(pose, twist, 0.37),
+        pose, twist = tv.trackers.reference_arrays(state)
+        np.testing.assert_allclose(tv.trackers.predict_pose(pose, twist, 0.37),
                                    ref.at(np.array([1.37, 3.37])).pose, atol=1e-12)
-        np.testing.assert_allclose(tv.tracking.predict_pose(pose[0], twist[0], 0.37),
+        np.testing.assert_allclose(tv.trackers.predict_pose(pose[0], twist[0], 0.37),
                                    ref.at(1.37).pose, atol=1e-12)
 
 
@@ -405,10 +409,10 @@ def test_each_robot_of_a_batch_has_its_own_funnel():
     tracker = tv.Tracker.for_vehicle("car", 0.3)
     q0 = np.array([[0.1, -0.1, 0.1, 0.0], [1.2, 0.8, 0.3, 0.0], [-0.6, 0.2, -0.2, 0.0]])
     batch = tv.simulate(tracker, "circle", q0, 15.0, rate=1000.0)
-    assert np.ndim(tracker.funnel[1][0]) == 1  # one schedule per robot
+    assert np.ndim(tracker.tube.schedule[1]) == 1  # one schedule per robot
     assert batch.errors.position[batch.t >= 10.0].max() <= 0.3
     alone = tv.simulate(tracker, "circle", q0[0], 15.0, rate=1000.0)
-    assert tracker.funnel is None  # robot 0 starts inside the tube: no funnel alone
+    assert tracker.tube.schedule is None  # robot 0 starts inside the tube: no funnel alone
     # In the batch robot 0's first tube is interpolated at a radius below the table's
     # first point, i.e. the target tube itself: it runs exactly as alone.
     np.testing.assert_allclose(batch.q[:, 0], alone.q, atol=1e-9)

@@ -34,7 +34,7 @@ from .lie import LarcResult, larc, lie_bracket
 from .references import BUILTIN_REFERENCES, Reference, ReferenceState, reference
 from .simulate import Result, TrackingErrors, simulate
 from .systems import ChainSystem, ControlAffineSystem
-from .tracking import ChartTracker, SE2Tracker, Tracker
+from .trackers import ChartTracker, SE2Tracker, Tracker, TransverseTracker
 from .vehicles import Car, CarTrailers, Chart, Unicycle, UnicycleTrailers, Vehicle, make_vehicle
 
 
@@ -85,6 +85,7 @@ __all__ = [
     "TransverseError",
     "TransverseFunction",
     "TransverseLaw",
+    "TransverseTracker",
     "Unicycle",
     "UnicycleTrailers",
     "Vehicle",

@@ -1,11 +1,15 @@
-"""Component-wise evaluation: split a (..., k) array into k arrays and join them back.
+"""Component-wise evaluation: split a (..., k) array into k arrays and join them back, and
+the elementary functions the component code is written with.
 
-Hot paths (a control step for one robot) are written on components so that a single robot
-runs on numpy scalars, which are an order of magnitude cheaper than 0-d arrays, while a batch
-runs the very same code on arrays.
+Hot paths (a control step for one robot) are written on components so that the same code
+runs a batch on arrays (:data:`ARRAY`), one robot on Python floats (:data:`FLOAT`), and, to
+generate a one-robot fast path from it, on sympy expressions (see ``trackers/kernels.py``).
 """
 
 from __future__ import annotations
+
+import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -25,5 +29,20 @@ def join(parts) -> np.ndarray:
 
 
 def wrap_angle(a):
-    """The angle a in [-pi, pi)."""
+    """The angle a in [-pi, pi) (arrays and floats alike)."""
     return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+class Backend(NamedTuple):
+    """The functions component code calls, for one kind of number."""
+
+    cos: object
+    sin: object
+    arctan: object
+    wrap: object
+
+
+#: numpy arrays (a batch, a grid, a time series)
+ARRAY = Backend(np.cos, np.sin, np.arctan, wrap_angle)
+#: Python floats (one robot)
+FLOAT = Backend(math.cos, math.sin, math.atan, wrap_angle)

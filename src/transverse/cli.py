@@ -241,7 +241,7 @@ def _track(args) -> int:
     from .references import Reference
     from .report import default_initial, summary_table, write_run
     from .simulate import simulate
-    from .tracking import Tracker
+    from .trackers import Tracker
 
     check_output_folder(args.out)  # before the run, so a bad --out fails at once
     params = _vehicle_params(args)

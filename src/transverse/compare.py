@@ -85,7 +85,7 @@ QUICK_SCENARIOS = ("still-lateral", "circle", "sideways")
 
 def _transverse(chart: str) -> Callable:
     def make(reference, precision, vehicle):
-        from .tracking import Tracker
+        from .trackers import Tracker
 
         return Tracker.for_vehicle(vehicle, precision, chart=chart)
 

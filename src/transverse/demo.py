@@ -12,7 +12,7 @@ from pathlib import Path
 from .references import Reference
 from .report import default_initial, summary_table, write_run
 from .simulate import Result, simulate
-from .tracking import Tracker
+from .trackers import Tracker
 
 __all__ = ["run_demo"]
 

@@ -21,6 +21,7 @@ from matplotlib.patches import Circle, Polygon
 from PIL import Image
 
 from .errors import ParameterError
+from .trackers import TransverseTracker
 
 __all__ = ["animate_result", "plot_comparison", "plot_plan", "plot_result"]
 
@@ -429,7 +430,7 @@ def _draw_errors(pos_ax, head_ax, result) -> None:
     pos_ax.axhline(tr.precision, color=LIMIT, ls="--", lw=1.0, label="precision")
     pos_ax.set_ylabel("position error [m]")
     pos_ax.set_ylim(bottom=0.0)
-    if tr.tube is not None:  # a classical tracker has no tube
+    if isinstance(tr, TransverseTracker):  # a classical tracker has no tube
         pos_ax.axhline(tr.tube.position_radius, color=TUBE, ls=":", lw=1.5,
                        label="tube radius")
         bound = np.degrees(tr.tube.heading_bound)

@@ -5,9 +5,9 @@ tracker uses lives inside the controller only. Two loops:
 
 * continuous (``rate=None``): the closed loop (q, alpha)' is integrated by ``solve_ivp``;
 * sampled-data (``rate`` in Hz): at each sample the tracker computes the controls and the
-  angle rate, both held until the next sample (exactly :meth:`Tracker.step`; with
-  ``midpoint=True`` those of the hold's midpoint, :meth:`Tracker.held_controls`); the plant
-  is integrated between samples by RK4 with held controls.
+  angle rate, both held until the next sample (:meth:`Tracker.sample`, the rule of
+  :meth:`Tracker.step`; with ``midpoint=True`` those of the hold's midpoint); the plant is
+  integrated between samples by RK4 with held controls.
 
 A batch of initial configurations (N, dim) runs as arrays, all robots together.
 """
@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from ._validate import as_batch, positive
 from .errors import DomainError, NonFiniteError, ParameterError
-from .tracking import Tracker, reference_arrays
+from .trackers import Tracker, reference_arrays
 
 __all__ = ["Result", "TrackingErrors", "simulate"]
 
@@ -148,7 +148,7 @@ class Result:
         names = self.vehicle.control_names
         out = {
             "precision": tr.precision,
-            "eps": tr.eps,
+            "eps": tr.describe().get("eps"),
             "holds": bool(np.all(pa <= tr.precision)),
             "settling_time": settling,
             "transient_time": float(start - t[0]),
@@ -267,7 +267,7 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
             raise ParameterError(f"rate {rate:g} Hz for {duration:g} s is "
                                  f"{duration * rate:.3g} control steps per robot: more than "
                                  f"this run can hold ({MAX_SAMPLES:.0e} robot-steps)")
-    elif getattr(tracker, "sampled_only", False):
+    elif tracker.sampled_only:
         raise ParameterError(f"the {tracker.name} tracker runs only in a sampled-data loop: "
                              f"give a control rate")
     if reference.duration is not None:
@@ -278,6 +278,7 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
     ref0 = reference.at(start)
     pose0, _ = reference_arrays(ref0)
     tracker.check_initial(q0, pose0)
+    tracker.reset()
     tracker.start(start, q0, pose0)
     alpha0 = (tracker.initial_alpha(q0, pose0) if alpha0 is None
               else np.broadcast_to(as_batch(alpha0, tracker.n_angles, "alpha0"),
@@ -329,8 +330,8 @@ def _run(tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_
         ref = reference.at(t)
         pose, twist = reference_arrays(ref)
         shape = (len(t), *[1] * (q.ndim - 2))
-        commanded, _ = tracker._controls(t.reshape(shape), q, alpha, pose.reshape(*shape, 3),
-                                         twist.reshape(*shape, 3))
+        commanded, _ = tracker.evaluate(t.reshape(shape), q, alpha, pose.reshape(*shape, 3),
+                                        twist.reshape(*shape, 3))
         controls = veh.saturate(commanded)
         control_time = None
     else:
@@ -360,7 +361,7 @@ def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, pro
         yb = y.reshape(*batch, d + k)
         q, alpha = yb[..., :d], yb[..., d:]
         pose, twist = reference_arrays(reference.at(t))
-        w, alpha_dot = tracker._controls(t, q, alpha, pose, twist)
+        w, alpha_dot = tracker.evaluate(t, q, alpha, pose, twist)
         if progress:
             bar.update(max(0.0, round(t - start, 3) - bar.n))
         return np.concatenate([veh.rhs(q, veh.saturate(w)),
@@ -385,35 +386,26 @@ def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep,
     pose, twist = reference_arrays(reference.at(t))
     substeps = max(1, ceil(dt / max_substep - 1e-9))
     h = dt / substeps
+    hold = dt if midpoint else None
     Q = np.empty((steps + 1, *q0.shape))
     A = np.empty((steps + 1, *alpha0.shape))
     W = np.empty((steps + 1, *q0.shape[:-1], veh.n_controls))
     Wc = np.empty_like(W)
-    q, alpha = q0.copy(), alpha0.copy()
+    q = q0.copy()
+    tracker.reset(alpha0)  # the first sample starts the run (the tube) from q0
     chunk = max(1, steps // 100)
     clock = time.perf_counter
     spent = 0.0
     with tqdm(total=steps, unit="step", delay=1.0, disable=not progress, leave=False) as bar:
         for i in range(steps + 1):
-            # Tracker.step, inlined: the angles advance with the held rate.
             tic = clock()
-            if midpoint:
-                commanded, alpha_dot = tracker.held_controls(t[i], q, alpha, pose[i],
-                                                             twist[i], dt)
-            else:
-                commanded, alpha_dot = tracker._controls(t[i], q, alpha, pose[i], twist[i])
+            commanded = tracker.sample(float(t[i]), q, pose[i], twist[i], hold)
             spent += clock() - tic
             w = veh.saturate(commanded)
-            Q[i], A[i], W[i], Wc[i] = q, alpha, w, commanded
+            Q[i], A[i], W[i], Wc[i] = q, tracker.alpha, w, commanded
             if i == steps:
                 break
-            q = _rk4(veh, q, w, h, substeps)
-            alpha = alpha + alpha_dot * dt
+            q = veh.advance(q, w, h, substeps)
             if progress and i % chunk == 0:
                 bar.update(chunk)
     return t, Q, A, W, Wc, spent / (steps + 1)
-
-
-def _rk4(veh, q, w, h, substeps):
-    """RK4 with the controls held, on components (one robot runs on numpy scalars)."""
-    return veh.advance(q, w, h, substeps)

@@ -3,7 +3,7 @@
 See math.md section 8 and ``transverse compare``.
 """
 
-from .base import BaselineTracker, robot_frame_errors
+from .base import BaselineTracker, RobotFrameTracker, robot_frame_errors
 from .dixon import DixonTracker
 from .kanayama import KanayamaTracker
 from .morin_samson import MorinSamsonTracker
@@ -11,4 +11,5 @@ from .mpc import MPCSolverError, MPCTracker
 from .samson import SamsonTracker
 
 __all__ = ["BaselineTracker", "DixonTracker", "KanayamaTracker", "MPCSolverError",
-           "MPCTracker", "MorinSamsonTracker", "SamsonTracker", "robot_frame_errors"]
+           "MPCTracker", "MorinSamsonTracker", "RobotFrameTracker", "SamsonTracker",
+           "robot_frame_errors"]

@@ -1,4 +1,4 @@
-"""What every classical tracker shares: the :class:`~transverse.tracking.Tracker` interface.
+"""What every classical tracker shares: the :class:`~transverse.trackers.Tracker` interface.
 
 A baseline is a unicycle tracker built for a reference that moves like a unicycle: it sees
 the reference's forward speed v_r and turn rate omega_r, and its errors in the robot's frame
@@ -17,15 +17,17 @@ by :func:`~transverse.simulate`, written as the ``alpha_*`` columns of ``traject
 
 from __future__ import annotations
 
+from abc import abstractmethod
+
 import numpy as np
 
 from .. import _components as comp
 from .._validate import positive
 from ..errors import ParameterError
-from ..tracking import Tracker
+from ..trackers import Tracker
 from ..vehicles import Unicycle, Vehicle
 
-__all__ = ["BaselineTracker", "robot_frame_errors"]
+__all__ = ["BaselineTracker", "RobotFrameTracker", "robot_frame_errors"]
 
 
 def robot_frame_errors(q, pose):
@@ -69,10 +71,6 @@ class BaselineTracker(Tracker):
     citation = ""
     switches = False
     n_angles = 0
-    eps = None
-    tube = None
-    #: an MPC needs the reference ahead of time and cannot run inside an ODE solver
-    sampled_only = False
 
     def __init__(self, vehicle: Vehicle | None = None, precision: float = 0.2) -> None:
         vehicle = Unicycle() if vehicle is None else vehicle
@@ -86,17 +84,22 @@ class BaselineTracker(Tracker):
     def initial_alpha(self, q, ref_pose) -> np.ndarray:
         return np.zeros((*np.shape(q)[:-1], self.n_angles))
 
-    def _controls(self, t, q, alpha, pose, twist):
+    def describe(self) -> dict:
+        return {"controller": self.name, "law": self.citation, **self.gains}
+
+
+class RobotFrameTracker(BaselineTracker):
+    """A classical law of the robot-frame errors (e_x, e_y, e_theta) and the reference's
+    forward speed and turn rate (v_r, omega_r): subclasses give :meth:`_law`."""
+
+    def evaluate(self, t, q, alpha, pose, twist):
         e = robot_frame_errors(comp.split(q), comp.split(pose))
         a_r, _b_r, om_r = comp.split(twist)
         v, om, *state_dot = self._law(t, e, a_r, om_r, comp.split(alpha))
         return comp.join((v, om)), comp.join(tuple(state_dot))
 
+    @abstractmethod
     def _law(self, t, e, v_r, om_r, state):
         """(v, omega, *state_dot) from the robot-frame errors and the reference's (v_r,
         omega_r), on components."""
-        raise NotImplementedError
-
-    def describe(self) -> dict:
-        return {"controller": self.name, "law": self.citation, **self.gains}
 

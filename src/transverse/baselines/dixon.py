@@ -6,12 +6,12 @@ import numpy as np
 
 from .. import _components as comp
 from .._validate import positive
-from .base import BaselineTracker, robot_frame_errors
+from .base import RobotFrameTracker, robot_frame_errors
 
 __all__ = ["DixonTracker"]
 
 
-class DixonTracker(BaselineTracker):
+class DixonTracker(RobotFrameTracker):
     """A kinematic law that both tracks and regulates, driven by a decaying oscillator.
 
     W. E. Dixon, D. M. Dawson, E. Zergeroglu, F. Zhang, "Robust tracking and regulation

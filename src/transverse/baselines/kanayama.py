@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import positive
-from .base import BaselineTracker
+from .base import RobotFrameTracker
 
 __all__ = ["KanayamaTracker"]
 
 
-class KanayamaTracker(BaselineTracker):
+class KanayamaTracker(RobotFrameTracker):
     """v = v_r cos e_theta + Kx e_x,  omega = omega_r + v_r (Ky e_y + Kth sin e_theta).
 
     Kanayama et al., "A stable tracking control method for an autonomous mobile robot",

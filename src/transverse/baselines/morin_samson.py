@@ -8,12 +8,12 @@ import numpy as np
 from .. import _components as comp
 from .._validate import positive
 from ..errors import DomainError
-from .base import BaselineTracker
+from .base import RobotFrameTracker
 
 __all__ = ["MorinSamsonTracker"]
 
 
-class MorinSamsonTracker(BaselineTracker):
+class MorinSamsonTracker(RobotFrameTracker):
     """The Lyapunov tracking law on errors in the reference's frame.
 
     With the robot's pose relative to the reference, in the reference's frame,

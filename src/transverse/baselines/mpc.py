@@ -297,7 +297,7 @@ class MPCTracker(BaselineTracker):
         self._forget()
 
     # --- one control step -----------------------------------------------------------------
-    def _controls(self, t, q, alpha, pose, twist):
+    def evaluate(self, t, q, alpha, pose, twist):
         # pose and twist are the reference at t only; the MPC uses its own preview instead.
         if np.ndim(t) != 0:
             raise ParameterError("the MPC tracker computes one control step at a time; "

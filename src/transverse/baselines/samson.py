@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import positive
-from .base import BaselineTracker
+from .base import RobotFrameTracker
 
 __all__ = ["SamsonTracker"]
 
 
-class SamsonTracker(BaselineTracker):
+class SamsonTracker(RobotFrameTracker):
     """v = v_r cos e_theta + k1 e_x,
     omega = omega_r + b v_r (sin e_theta / e_theta) e_y + k3 e_theta,
     k1 = k3 = 2 zeta sqrt(omega_r^2 + b v_r^2).

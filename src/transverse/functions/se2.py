@@ -1,4 +1,4 @@
-"""The SE(2) transverse function for the unicycle (math.md section 6, beyond the seed).
+"""The SE(2) transverse function for the unicycle (docs/math.md section 6, beyond the seed).
 
 On the group SE(2), with the unicycle's left-invariant fields X1 = (cos theta, sin theta, 0)
 and X2 = (0, 0, 1),
@@ -14,10 +14,29 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._components import ARRAY, Backend
 from .._validate import positive
 from .base import TransverseFunction
 
-__all__ = ["SE2TransverseFunction"]
+__all__ = ["SE2TransverseFunction", "se2_components", "se2_time_derivative"]
+
+
+def se2_components(alpha, a, b, xp: Backend = ARRAY) -> tuple:
+    """(f_x, f_y, f_theta) and their alpha-derivatives for the dilations (a, b) = (eps,
+    eps eta), on components of any shape (floats, arrays, or sympy with its backend)."""
+    sa, ca = xp.sin(alpha), xp.cos(alpha)
+    fx, fy, fth = a * sa, a * b * sa * ca / 2, xp.arctan(b * ca)
+    dfx, dfy = a * ca, a * b * (ca * ca - sa * sa) / 2
+    dfth = -b * sa / (1 + b * b * ca * ca)
+    return fx, fy, fth, dfx, dfy, dfth
+
+
+def se2_time_derivative(alpha, a, b, rate_a, rate_b, xp: Backend = ARRAY) -> tuple:
+    """(df_x/dt, df_y/dt, df_theta/dt) at fixed alpha when the dilations move with the
+    logarithmic rates a'/a = ``rate_a`` and b'/b = ``rate_b`` (docs/math.md section 14)."""
+    sa, ca = xp.sin(alpha), xp.cos(alpha)
+    return (a * rate_a * sa, a * b * (rate_a + rate_b) * sa * ca / 2,
+            b * rate_b * ca / (1 + b * b * ca * ca))
 
 
 class SE2TransverseFunction(TransverseFunction):
@@ -45,12 +64,7 @@ class SE2TransverseFunction(TransverseFunction):
 
     def components(self, a):
         """(f_x, f_y, f_theta) and their alpha-derivatives, on components of any shape."""
-        e, c = self.eps, self.eps * self.eta
-        sa, ca = np.sin(a), np.cos(a)
-        fx, fy, fth = e * sa, e * c * sa * ca / 2, np.arctan(c * ca)
-        dfx, dfy = e * ca, e * c * (ca * ca - sa * sa) / 2
-        dfth = -c * sa / (1 + c * c * ca * ca)
-        return fx, fy, fth, dfx, dfy, dfth
+        return se2_components(a, self.eps, self.eps * self.eta)
 
     def twist(self, a):
         """w = f^-1 df/dalpha = (R(-f_theta) (f_x', f_y'), f_theta'), components."""

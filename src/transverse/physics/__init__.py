@@ -1,6 +1,6 @@
 """Trackers driving robots in the MuJoCo physics engine (issue 7).
 
-The kinematic trackers of :mod:`transverse.tracking` run here on simulated robots with
+The kinematic trackers of :mod:`transverse.trackers` run here on simulated robots with
 mass, tyre friction, motors of finite torque and speed, a steering servo of finite rate,
 and optionally measurement noise, measurement and control delays and a slippery floor::
 

@@ -32,7 +32,7 @@ from .._validate import as_batch, positive
 from ..errors import DomainError, NonFiniteError, ParameterError, TransverseError
 from ..references import Reference
 from ..simulate import TrackingErrors, simulate
-from ..tracking import Tracker, reference_arrays
+from ..trackers import Tracker, reference_arrays
 from .model import load_model, model_path
 from .result import PhysicsResult
 from .robots import robot_for
@@ -313,13 +313,12 @@ def _kinematic_check(tracker, reference, robot, q0, start, duration, rate) -> di
 
 
 def _check_domain(tracker, measured, pose, t, force, robot) -> None:
-    """Raise DomainError if a chart tracker was handed a configuration outside its chart.
+    """Raise DomainError if the tracker was handed a configuration outside its domain (a
+    chart's; a global tracker has none).
 
     Checked once, after the run (or at a failure), on all measurements together: outside
     the chart the tracker's output means nothing, and the first such time is the failure.
     """
-    if not hasattr(tracker, "chart"):
-        return
     inside = np.asarray(tracker.in_domain(measured, pose)).reshape(-1)
     if inside.all():
         return

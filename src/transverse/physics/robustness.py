@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import ParameterError, TransverseError
 from ..references import Reference
 from ..simulate import simulate
-from ..tracking import Tracker
+from ..trackers import Tracker
 from .loop import run
 
 __all__ = ["CONDITIONS", "LOW_FRICTION", "Condition", "format_table", "robustness_table"]

@@ -29,7 +29,7 @@ from .._validate import positive
 from ..errors import ParameterError, TransverseError
 from ..references import Reference
 from ..simulate import Result, simulate
-from ..tracking import Tracker
+from ..trackers import Tracker
 from ..vehicles import Vehicle, make_vehicle
 from .geometric import GeometricPlan, plan_path
 from .maps import Map
@@ -56,8 +56,8 @@ def footprint_radius(vehicle: Vehicle) -> float:
     # configurations: straight, and random angles inside the domain (|angles| < pi/2)
     qs = np.zeros((9, dim))
     qs[1:, 2:] = rng.uniform(-1.4, 1.4, (8, dim - 2))
-    axles = vehicle.axles(qs) if hasattr(vehicle, "axles") else [qs[:, :2]]
-    hitches = list(getattr(vehicle, "hitches", ()))
+    axles = vehicle.axles(qs)
+    hitches = list(vehicle.hitches)
     # chain distance from each axle (tractor first) to the tracked one (the last)
     reach = [float(sum(hitches[i:])) for i in range(len(axles))]
     anchors = list(zip(axles, reach, strict=True))

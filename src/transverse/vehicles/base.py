@@ -8,7 +8,9 @@ motions, which is what lets a chart work in the reference's frame.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
@@ -18,14 +20,17 @@ from .._symbolic import lambdify_matrix
 from .._validate import as_batch
 from ..errors import DomainError, ParameterError
 
+if TYPE_CHECKING:
+    from .chart import Chart
+
 __all__ = ["Vehicle"]
 
 
-class Vehicle:
-    """Base class of the world-frame vehicle models.
+class Vehicle(ABC):
+    """The interface of the world-frame vehicle models.
 
-    Subclasses set the class attributes and implement :meth:`_rhs` (component form) and
-    :meth:`symbolic_B`.
+    Subclasses set the class attributes and implement :meth:`_rhs` (component form),
+    :meth:`symbolic_B`, :meth:`constraint_residual`, :meth:`outlines` and :meth:`chart`.
 
     Attributes
     ----------
@@ -39,12 +44,15 @@ class Vehicle:
     limits : dict
         Actuator limits by control name (absolute value), e.g. ``{"v": 1.0}``; the plant
         saturates what it receives to them (:meth:`saturate`).
+    hitches : tuple of float
+        The trailers' hitch lengths, tractor first (none for a single body).
     """
 
     kind: str
     config_names: tuple[str, ...]
     control_names: tuple[str, ...]
     heading_indices: tuple[int, ...]
+    hitches: tuple[float, ...] = ()
 
     def __init__(self, limits: dict[str, float] | None = None) -> None:
         self.limits = {}
@@ -75,9 +83,9 @@ class Vehicle:
         """Sympy symbols of the configuration, named as ``config_names``."""
         return sp.symbols(self.config_names, real=True)
 
+    @abstractmethod
     def symbolic_B(self) -> sp.Matrix:
         """B(q) of q' = B(q) w as a (dim x n_controls) sympy matrix in :meth:`symbols`."""
-        raise NotImplementedError
 
     def B(self, q) -> np.ndarray:
         """B(q), shape (..., dim, n_controls)."""
@@ -90,8 +98,9 @@ class Vehicle:
         """q' = B(q) w, shape (..., dim); q (..., dim), w (..., n_controls), not checked."""
         return comp.join(self._rhs(comp.split(q), comp.split(w)))
 
+    @abstractmethod
     def _rhs(self, q: tuple, w: tuple) -> tuple:
-        raise NotImplementedError
+        """q' = B(q) w on components (numpy scalars or arrays)."""
 
     def advance(self, q: np.ndarray, w: np.ndarray, h: float, substeps: int = 1) -> np.ndarray:
         """q after ``substeps`` RK4 steps of length h with the controls w held, (..., dim).
@@ -124,15 +133,16 @@ class Vehicle:
         """
         return comp.join(self.relative_components(comp.split(q), comp.split(ref_pose)))
 
-    def relative_components(self, q: tuple, ref_pose: tuple) -> list:
-        """:meth:`relative` on components."""
+    def relative_components(self, q: Sequence, ref_pose: Sequence,
+                            xp: comp.Backend = comp.ARRAY) -> list:
+        """:meth:`relative` on components (arrays, or floats with ``xp=FLOAT``)."""
         parts = list(q)
         xr, yr, thr = ref_pose
-        c, s = np.cos(thr), np.sin(thr)
+        c, s = xp.cos(thr), xp.sin(thr)
         dx, dy = parts[0] - xr, parts[1] - yr
         parts[0], parts[1] = c * dx + s * dy, c * dy - s * dx
         for i in self.heading_indices:
-            parts[i] = comp.wrap_angle(parts[i] - thr)
+            parts[i] = xp.wrap(parts[i] - thr)
         return parts
 
     # --- geometry --------------------------------------------------------------------------
@@ -140,6 +150,11 @@ class Vehicle:
         """Pose (x, y, theta) of the body that tracks the reference, shape (..., 3)."""
         return q[..., :3]
 
+    def axles(self, q: np.ndarray) -> list[np.ndarray]:
+        """Midpoints (..., 2) of every body's axle, tractor first (one body: its own)."""
+        return [q[..., :2]]
+
+    @abstractmethod
     def constraint_residual(self, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The no-slip constraints recomputed from a recorded motion q(t), by differences.
 
@@ -148,7 +163,6 @@ class Vehicle:
         admissible motion up to a differencing error of second order in the spacing (and
         exactly zero for a unicycle arc with held controls), O(speed) for a skid.
         """
-        raise NotImplementedError
 
     @staticmethod
     def _chords(t, q):
@@ -158,16 +172,22 @@ class Vehicle:
         mid = (q[1:] + q[:-1]) / 2
         return dq, mid
 
-    def check_domain(self, q: np.ndarray, name: str = "initial configuration") -> None:
+    def check_domain(self, q: np.ndarray,  # noqa: B027 (a hook: most models have no limit)
+                     name: str = "initial configuration") -> None:
         """Raise :class:`DomainError` if ``q`` is outside the model's domain."""
 
     def domain_violation(self, q: np.ndarray) -> np.ndarray:
         """Boolean (...): where ``q`` is outside the model's domain (nowhere by default)."""
         return np.zeros(q.shape[:-1], dtype=bool)
 
+    @abstractmethod
     def outlines(self, q: np.ndarray) -> list[np.ndarray]:
         """Polygons to draw (bodies and wheels), each (..., k, 2) in world coordinates."""
-        raise NotImplementedError
+
+    @abstractmethod
+    def chart(self, name: str) -> Chart:
+        """The chart ``name`` from the configuration relative to the reference to a (2, n)
+        chain (each vehicle has a default name); ParameterError for an unknown name."""
 
     def describe(self) -> dict:
         """The vehicle as recorded in ``metrics.json``."""

@@ -1,6 +1,6 @@
 """Charts: from a vehicle's configuration relative to the reference frame to a (2, n) chain.
 
-One generic mechanism serves every vehicle (design.md). A chart is written once as sympy
+One generic mechanism serves every vehicle (docs/architecture.md). A chart is written once as sympy
 expressions Phi(q_rel) of the relative configuration
 
     q_rel = (R(-theta_r) (p - p_r), theta_i - theta_r (each heading), shape variables),
@@ -132,12 +132,9 @@ class Chart:
         fn = self._terms_math
         if fn is None:
             return None
-        n = self.n
         out = fn(*q_rel)
-        a, b, om = xi_r
-        D = out[n + 4:]
-        g0 = [D[3 * i] * a + D[3 * i + 1] * b + D[3 * i + 2] * om for i in range(n)]
-        return out[:n], out[n:n + 4], g0
+        n = self.n
+        return out[:n], out[n:n + 4], _drift(out[n + 4:], xi_r)
 
     def phi(self, q_rel) -> np.ndarray:
         """x = Phi(q_rel), shape (..., n)."""
@@ -169,10 +166,19 @@ class Chart:
         """
         n = self.n
         out = self._terms(*q_rel)
-        a, b, om = xi_r
-        D = out[n + 4:]
-        g0 = [D[3 * i] * a + D[3 * i + 1] * b + D[3 * i + 2] * om for i in range(n)]
-        return out[:n], tuple(out[n:n + 4]), g0
+        return out[:n], tuple(out[n:n + 4]), _drift(out[n + 4:], xi_r)
+
+    def symbolic_terms(self, xi_r) -> tuple[list, tuple, list]:
+        """:meth:`terms` as sympy expressions in :attr:`symbols` (and the program's names),
+        for a body twist ``xi_r`` of three sympy symbols: what a generated fast path of a
+        chart tracker is traced from."""
+        return (list(self.phi_expr), tuple(self.input_expr),
+                _drift(list(self.drift_expr), xi_r))
+
+    @property
+    def fingerprint(self) -> tuple:
+        """The chart's expressions and the assignments they use: equal for equal charts."""
+        return (self.name, tuple(self._flat), tuple(self.program.needed(self._flat)))
 
     def limit_component(self, name: str, bound: float) -> tuple[int, float]:
         """(i, c): the angle ``name`` stays within ``bound`` in the tube if |x_i| <= c."""
@@ -207,3 +213,10 @@ class Chart:
 
     def __repr__(self) -> str:
         return f"Chart({self.name!r}, vehicle={self.vehicle.kind}, n={self.n})"
+
+
+def _drift(D, xi_r) -> list:
+    """g0 = DPhi E xi_r from DPhi E flattened row-major (n x 3) and xi_r = (a_r, b_r,
+    omega_r)."""
+    a, b, om = xi_r
+    return [D[3 * i] * a + D[3 * i + 1] * b + D[3 * i + 2] * om for i in range(len(D) // 3)]

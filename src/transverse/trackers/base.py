@@ -1,0 +1,219 @@
+"""The interface every tracker implements, transverse and classical, and the one stepping
+rule of a sampled-data loop.
+
+A tracker is a feedback law with an internal state, the angles ``alpha`` (a transverse
+tracker's torus angles, a classical tracker's oscillator, or nothing): at each sample it
+reads the vehicle's configuration q in the world frame and the reference's pose and body
+twist, and gives the vehicle's controls w and the rate of its angles. :meth:`Tracker.step`
+(checked) and :meth:`Tracker.sample` (unchecked, what :func:`~transverse.simulate` and the
+physics loop call) hold both until the next sample: the angles advance with the held rate,
+which is exact for a held rate, and with ``hold`` the controls are those of the hold's
+midpoint (docs/math.md section 17).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+
+from .. import _components as comp
+from .._validate import as_batch, check_finite, positive
+from ..errors import NonFiniteError, ParameterError, ShapeError
+from ..vehicles import Vehicle
+from .sampling import predict_pose, reference_arrays
+
+__all__ = ["Tracker"]
+
+
+class Tracker(ABC):
+    """A tracker: the stateless law :meth:`evaluate` and the sampled-data :meth:`step`.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    precision : float
+        The bound on the position error after the transient, metres. For a classical
+        tracker (no tube) it is the tolerance its runs are judged by.
+    name : str
+        Short name, e.g. ``"car-local"``.
+    n_angles : int
+        Number of angles (the controller's own state).
+    alpha : ndarray or None
+        The angles held by :meth:`step`; None before the first step.
+    sampled_only : bool
+        Whether the tracker runs only in a sampled-data loop (an MPC needs the reference
+        ahead of time and cannot run inside an ODE solver).
+    """
+
+    vehicle: Vehicle
+    precision: float
+    name: str
+    n_angles: int
+    sampled_only: ClassVar[bool] = False
+
+    def __init__(self) -> None:
+        self.reset()
+
+    @classmethod
+    def for_vehicle(cls, vehicle: str | Vehicle = "unicycle", precision: float = 0.2,
+                    **options) -> Tracker:
+        """The transverse tracker for a vehicle, given the precision wanted.
+
+        See :func:`transverse.trackers.factory.tracker_for_vehicle` for the options
+        (``chart``, ``gain``, ``tube_fraction``, ``heading_bound``, ``steer_bound``,
+        ``funnel_rate``, ``first_tube`` and the vehicle's parameters).
+        """
+        from .factory import tracker_for_vehicle  # the factory knows the kinds; the base not
+
+        return tracker_for_vehicle(vehicle, precision, **options)
+
+    # --- the law -------------------------------------------------------------------------
+    @abstractmethod
+    def evaluate(self, t, q, alpha, pose, twist) -> tuple[np.ndarray, np.ndarray]:
+        """The controls w (..., m) and angle rates (..., n_angles), without input checks.
+
+        The hot path of every loop. ``q`` (..., dim) in the world frame, ``alpha``
+        (..., n_angles), ``pose`` and ``twist`` (..., 3) the reference's pose and body twist
+        at t (see :func:`~transverse.trackers.sampling.reference_arrays`), all float
+        arrays that broadcast together.
+        """
+
+    def controls(self, t, q, alpha, ref) -> tuple[np.ndarray, np.ndarray]:
+        """The vehicle's controls w (..., m) and the angle rates alpha_dot (..., n_angles).
+
+        Stateless but for the run's tube (set by :meth:`start`, which :meth:`step` and
+        :func:`~transverse.simulate` call first). ``ref`` is a reference state at time t
+        (see :func:`~transverse.trackers.sampling.reference_arrays`).
+        """
+        q = as_batch(q, self.vehicle.dim, "configuration q")
+        alpha = as_batch(alpha, self.n_angles, "alpha")
+        check_finite(np.asarray(t, dtype=float), "time t")
+        pose, twist = reference_arrays(ref)
+        return self.evaluate(np.asarray(t, dtype=float), q, alpha, pose, twist)
+
+    # --- the stepping rule ---------------------------------------------------------------
+    def step(self, t: float, q, ref, hold: float | None = None) -> np.ndarray:
+        """One sampled-data control step: the controls to hold until the next call.
+
+        The angles alpha are the controller's state: they advance with the rate computed at
+        the previous call, over the time elapsed since it (exact for a held rate). The first
+        call starts the run (:meth:`start`) and chooses them by :meth:`initial_alpha`
+        (unless :meth:`reset` set them).
+
+        Parameters
+        ----------
+        t : float
+            Time of the sample.
+        q : array (..., dim)
+            The measured configuration.
+        ref : ReferenceState or array (..., 6)
+            The reference at t (see :func:`~transverse.trackers.sampling.reference_arrays`).
+        hold : float, optional
+            Seconds the controls will be held. Given, the controls and the angle rate are
+            those of the hold's midpoint (:meth:`held_controls`: explicit midpoint rule,
+            second order in the period); None, those of time t (first order).
+        """
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise ParameterError(f"step time t must be a number, got {t!r}") from None
+        if not math.isfinite(t):
+            raise NonFiniteError(f"step time t must be finite, got {t!r}")
+        if not (type(q) is np.ndarray and q.shape == (self.vehicle.dim,)
+                and q.dtype == np.float64 and math.isfinite(sum(q.tolist()))):
+            q = as_batch(q, self.vehicle.dim, "configuration q")  # the full check
+        pose, twist = reference_arrays(ref)
+        return self.sample(t, q, pose, twist, None if hold is None else positive(hold, "hold"))
+
+    def sample(self, t: float, q: np.ndarray, pose: np.ndarray, twist: np.ndarray,
+               hold: float | None = None) -> np.ndarray:
+        """:meth:`step` without input checks, for loops that checked their inputs once.
+
+        ``t`` a float, ``q`` (..., dim), ``pose`` and ``twist`` (..., 3) float arrays.
+        """
+        if self._last_t is None:
+            self.start(t, q, pose)
+            if self.alpha is None:
+                self.alpha = self.initial_alpha(q, pose)
+        else:
+            dt = t - self._last_t
+            if dt < 0:
+                raise ParameterError(f"step time {t} is before the previous step's "
+                                     f"{self._last_t}")
+            self.alpha = self.alpha + self._alpha_dot * dt
+        if self.alpha.shape[:-1] != q.shape[:-1]:
+            raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
+                             f"{self.alpha.shape[:-1]}; call reset() between runs")
+        if hold is None:
+            w, self._alpha_dot = self.evaluate(t, q, self.alpha, pose, twist)
+        else:
+            w, self._alpha_dot = self.held_controls(t, q, self.alpha, pose, twist, hold)
+        self._last_t = t
+        return w
+
+    def held_controls(self, t, q, alpha, pose, twist, hold: float):
+        """Controls to hold over [t, t + hold] and the angle rate to advance alpha with.
+
+        The explicit midpoint rule on the closed loop: the controls of time t predict the
+        vehicle (an Euler step of its own kinematics, from the configuration q in the world
+        frame, with the controls its actuators deliver), the angles and the reference (its
+        body twist held) half a period ahead, and the controls and angle rate there are the
+        ones returned. The sampled loop then follows the continuous one to second order in
+        the period instead of first, which is what keeps a car's fast angles on track at
+        100 Hz. No input checks (the hot path); arguments as :meth:`evaluate`.
+        """
+        w0, rate0 = self.evaluate(t, q, alpha, pose, twist)
+        h = 0.5 * hold
+        veh = self.vehicle
+        q_mid = q + h * veh.rhs(q, veh.saturate(w0))
+        return self.evaluate(t + h, q_mid, alpha + rate0 * h, predict_pose(pose, twist, h),
+                             twist)
+
+    def reset(self, alpha=None) -> None:
+        """Forget the controller's state; the next :meth:`step` starts from ``alpha``."""
+        self.alpha = None if alpha is None else as_batch(alpha, self.n_angles, "alpha").copy()
+        self._last_t = None
+        self._alpha_dot = None
+
+    def start(self, t: float, q, ref_pose) -> None:  # noqa: B027 (a hook: most need none)
+        """Begin a run at time t from q (a transverse tracker sizes its first tube)."""
+
+    # --- the initial angles --------------------------------------------------------------
+    @abstractmethod
+    def initial_alpha(self, q, ref_pose) -> np.ndarray:
+        """The angles (..., n_angles) to start from q with the reference at ``ref_pose``."""
+
+    def initial_alpha_for(self, reference, q, t0: float | None = None, *,
+                          horizon: float = 2.0, period: float = 0.02,
+                          spread: float = 1e-3) -> np.ndarray:
+        """Angles to start one robot on ``reference`` from q, chosen by a short look-ahead
+        of the tracker's own kinematic loop (:func:`~transverse.trackers.lookahead.
+        initial_alpha_for`). Calls :meth:`start` at t0 (default the reference's start)."""
+        from .lookahead import initial_alpha_for
+
+        return initial_alpha_for(self, reference, q, t0, horizon=horizon, period=period,
+                                 spread=spread)
+
+    # --- errors and domain ---------------------------------------------------------------
+    def errors(self, q, ref_pose) -> tuple[np.ndarray, np.ndarray]:
+        """Position error (m) and heading error (rad, wrapped) of the tracked body."""
+        tracked = self.vehicle.tracked_pose(np.asarray(q, dtype=float))
+        ref_pose = np.asarray(ref_pose, dtype=float)
+        d = tracked[..., :2] - ref_pose[..., :2]
+        return np.hypot(d[..., 0], d[..., 1]), comp.wrap_angle(tracked[..., 2] - ref_pose[..., 2])
+
+    def check_initial(self, q, ref_pose) -> None:
+        """Raise DomainError if q is outside the vehicle's or the controller's domain."""
+        self.vehicle.check_domain(q)
+
+    def in_domain(self, q, ref_pose) -> np.ndarray:
+        """Boolean (...): whether the controller's coordinates are valid at q (always, for
+        a global tracker)."""
+        return np.ones(np.shape(q)[:-1], dtype=bool)
+
+    @abstractmethod
+    def describe(self) -> dict:
+        """Controller parameters, as recorded in ``metrics.json``."""

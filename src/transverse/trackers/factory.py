@@ -1,0 +1,80 @@
+"""Which tracker for which vehicle: the factory behind :meth:`Tracker.for_vehicle`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..vehicles import Vehicle, make_vehicle
+from .chart import ChartTracker
+from .se2 import SE2Tracker
+from .transverse import TransverseTracker
+
+__all__ = ["tracker_for_vehicle"]
+
+
+def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 0.2, *,
+                        chart: str | None = None, gain: float = 1.0,
+                        tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
+                        steer_bound: float | None = None, funnel_rate: float | None = 0.5,
+                        first_tube: float | None = None,
+                        **vehicle_params) -> TransverseTracker:
+    """The transverse tracker for a vehicle, given the precision wanted.
+
+    Parameters
+    ----------
+    vehicle : str or Vehicle
+        "unicycle", "car", "unicycle-trailers", "car-trailers", or a vehicle object. Extra
+        keyword arguments are passed to the vehicle's constructor when a name is given
+        (``wheelbase=0.4``).
+    precision : float
+        Bound on the tracked point's position error after the transient, metres.
+    chart : str, optional
+        Unicycle: "se2" (default, global), "local", "global". Car: "local". Trains: "flat".
+    gain : float
+        Convergence rate of the error (K = -gain I, or k1 = k2 = gain on SE(2)).
+    tube_fraction : float
+        Fraction of ``precision`` given to the tube's radius, in (0, 1).
+    heading_bound : float
+        The largest heading error in the tube, radians in (0, pi/2) (default pi/4).
+        Smaller means less heading oscillation and more speed; it sets the second
+        dilation eta of the transverse function.
+    steer_bound : float, optional
+        Car only: the largest steering angle in the tube (default pi/4).
+    funnel_rate : float or None
+        Chart trackers: the first tube is sized to the initial error and shrinks to
+        the precision at this rate (1/s), which keeps the transient's controls near
+        those of the steady state; None for a fixed tube (see :meth:`Tube.start`). The
+        SE(2) tracker's tube is fixed (its constructor takes a funnel too).
+    first_tube : float, optional
+        Chart trackers: the first tube's radius is at least this many times the target
+        one, even from a start inside it. Default 1 for n <= 4 and 3 for n >= 5, where
+        the transverse function's control gain is ~30x larger: the angles then find
+        their steady state in a wide tube, where the reference's motion costs less
+        (measured on a unicycle with 2 trailers: the 1 kHz loop holds from 12 of 12
+        starts, against 5 with 1).
+    """
+    if isinstance(vehicle, str):
+        vehicle = make_vehicle(vehicle, **vehicle_params)
+    elif vehicle_params:
+        raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
+                             f"vehicle object; set them on the object")
+    if not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+    if chart is None and vehicle.kind == "unicycle":
+        chart = "se2"
+    if chart == "se2":
+        if vehicle.kind != "unicycle":
+            raise ParameterError(f"the se2 tracker is for the unicycle, not a {vehicle.kind}")
+        if first_tube is not None:
+            raise ParameterError("first_tube applies to chart trackers (the se2 one has "
+                                 "no funnel)")
+        if steer_bound is not None:
+            raise ParameterError("steer_bound applies to a car")
+        return SE2Tracker(vehicle, precision, gain=gain, tube_fraction=tube_fraction,
+                          heading_bound=heading_bound)
+    return ChartTracker(vehicle, vehicle.chart() if chart is None else vehicle.chart(chart),
+                        precision, gain=gain,
+                        tube_fraction=tube_fraction, heading_bound=heading_bound,
+                        steer_bound=steer_bound, funnel_rate=funnel_rate,
+                        first_tube=first_tube)

@@ -1,0 +1,50 @@
+"""One-robot fast paths, generated from the laws' own component code.
+
+A control step for one robot is dominated by Python's cost per operation on numpy scalars.
+Each law is written once, on components (``ChainLaw.components_for`` in a chart, the SE(2)
+law of :mod:`.se2`), and runs a batch on arrays. To make the one-robot path, the same code
+runs once on sympy symbols (:data:`SYMBOLIC`), and the expression it builds is compiled,
+common subexpressions shared, into a single function of Python floats (sympy's
+``lambdify`` with the ``math`` module). The fast path is the law itself, not a copy of it;
+``tests/test_kernels.py`` checks the two against each other at random states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import sympy as sp
+
+from .._components import Backend
+from .._program import Program
+
+__all__ = ["SYMBOLIC", "compile_floats", "exact"]
+
+#: sympy expressions: the backend a law is traced with
+SYMBOLIC = Backend(sp.cos, sp.sin, sp.atan, lambda a: sp.Mod(a + sp.pi, 2 * sp.pi) - sp.pi)
+
+
+def exact(exprs: Sequence) -> list:
+    """``exprs`` with every float replaced by the rational it is exactly.
+
+    A traced law carries its gains and constants as sympy Floats, which the code printer
+    writes with 15 digits; as rationals they print exactly, so the compiled function uses
+    the very numbers the array path does.
+    """
+    out = []
+    for e in exprs:
+        e = sp.sympify(e)
+        out.append(e.xreplace({v: sp.Rational(v) for v in e.atoms(sp.Float)}))
+    return out
+
+
+def compile_floats(args: Sequence[sp.Symbol], outputs: Sequence,
+                   program: Program | None = None) -> Callable:
+    """``fn(*floats) -> list of floats``: ``outputs`` compiled for Python floats.
+
+    ``program`` holds the named assignments the outputs use, if any (a train's chart).
+    """
+    outputs = exact(outputs)
+    if program is None:
+        return sp.lambdify(list(args), outputs, modules="math", cse=True)
+    return program.lambdify(args, outputs, modules="math")

@@ -1,0 +1,192 @@
+"""The unicycle tracker on the group SE(2) (docs/math.md section 6): global, no pi/2 limit.
+
+With g~ = g_r^-1 g the pose of the robot in the reference frame and z = g~ f(alpha)^-1,
+
+    A(alpha) (v, omega, alpha_dot) = Ad_{g~^-1}(xi_r + lambda(z)) + f^-1 df/dt
+
+gives z_p' = -k1 z_p and z_theta' = -k2 z_theta exactly, for any reference twist xi_r and
+any motion of the tube (df/dt at fixed alpha, docs/math.md section 14). The law is
+:func:`se2_controls`, on components: arrays for a batch, and, traced once on sympy symbols,
+the compiled one-robot path.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import sympy as sp
+
+from .. import _components as comp
+from .._validate import positive
+from ..functions.se2 import SE2TransverseFunction, se2_components, se2_time_derivative
+from ..functions.tube import Tube, TubeBounds, se2_radius
+from ..vehicles import Vehicle
+from .kernels import SYMBOLIC, compile_floats
+from .transverse import TransverseTracker, angle_bound, check_fraction
+
+__all__ = ["SE2Tracker", "se2_controls", "se2_error"]
+
+
+def se2_error(rel, alpha, a, b, xp: comp.Backend = comp.ARRAY):
+    """z = g~ f(alpha)^-1 on components, and the parts of f the law reuses.
+
+    ``rel`` = (p_x, p_y, p_theta), the robot's pose in the reference frame; (a, b) the
+    function's dilations. Returns ((z_x, z_y, z_theta), (f_theta, f_x', f_y', f_theta')),
+    z_theta wrapped to [-pi, pi).
+    """
+    px, py, pth = rel
+    fx, fy, fth, dfx, dfy, dfth = se2_components(alpha, a, b, xp)
+    r = pth - fth
+    cr, sr = xp.cos(r), xp.sin(r)
+    return (px - (cr * fx - sr * fy), py - (sr * fx + cr * fy), xp.wrap(r)), \
+        (fth, dfx, dfy, dfth)
+
+
+def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY) -> list:
+    """The SE(2) law on components: [v, omega, alpha_dot].
+
+    Parameters
+    ----------
+    rel : (p_x, p_y, p_theta)
+        The robot's pose in the reference frame.
+    alpha : angle
+    twist : (a_r, b_r, omega_r)
+        The reference's body twist.
+    size : (a, b, a'/a, b'/b)
+        The tube's dilations at t and their logarithmic rates (:meth:`Tube.size`).
+    gain : float
+        k1 = k2.
+    """
+    a, b, rate_a, rate_b = size
+    (zx, zy, zth), (fth, dfx, dfy, dfth) = se2_error(rel, alpha, a, b, xp)
+    px, py, pth = rel
+    a_r, b_r, om_r = twist
+    k = gain
+    # xi_r + lambda(z), lambda = (-k1 z_p + k2 z_theta J z_p, -k2 z_theta)
+    ux = a_r - k * zx - k * zth * zy
+    uy = b_r - k * zy + k * zth * zx
+    om = om_r - k * zth
+    # Ad_{g~^-1}(u, om) = (R(p_theta)^T (u + om J p), om)
+    ux, uy = ux - om * py, uy + om * px
+    cp, sp_ = xp.cos(pth), xp.sin(pth)
+    r1, r2 = cp * ux + sp_ * uy, cp * uy - sp_ * ux
+    # + f^-1 df/dt = (R(-f_theta) (f_x, f_y)_t, f_theta_t): the tube's own motion
+    tx, ty, tth = se2_time_derivative(alpha, a, b, rate_a, rate_b, xp)
+    cf, sf = xp.cos(fth), xp.sin(fth)
+    r1, r2, om = r1 + cf * tx + sf * ty, r2 + cf * ty - sf * tx, om + tth
+    # A(alpha) = [[1, 0, -w1], [0, 0, -w2], [0, 1, -w3]], w = f^-1 df/dalpha
+    w1, w2 = cf * dfx + sf * dfy, cf * dfy - sf * dfx
+    alpha_dot = -r2 / w2
+    return [r1 + w1 * alpha_dot, om + dfth * alpha_dot, alpha_dot]
+
+
+_KERNELS: dict[tuple, Callable] = {}
+
+
+def se2_kernel(vehicle: Vehicle, gain: float) -> Callable:
+    """:func:`se2_controls` compiled for one robot on Python floats, cached per gain:
+    ``fn(x, y, theta, x_r, y_r, theta_r, a_r, b_r, omega_r, alpha, a, b, a'/a, b'/b)
+    -> [v, omega, alpha_dot]``."""
+    key = (vehicle.kind, gain)
+    if key not in _KERNELS:
+        q = sp.symbols("x y theta", real=True)
+        pose = sp.symbols("x_r y_r theta_r", real=True)
+        twist = sp.symbols("xi_a xi_b xi_omega", real=True)
+        alpha = sp.Symbol("alpha", real=True)
+        size = sp.symbols("tube_a tube_b tube_rate_a tube_rate_b", real=True)
+        rel = vehicle.relative_components(q, pose, SYMBOLIC)
+        outputs = se2_controls(rel, alpha, twist, size, gain, SYMBOLIC)
+        _KERNELS[key] = compile_floats([*q, *pose, *twist, alpha, *size], outputs)
+    return _KERNELS[key]
+
+
+class SE2Tracker(TransverseTracker):
+    """The unicycle tracker on SE(2) (docs/math.md section 6): global, no pi/2 limit.
+
+    Parameters
+    ----------
+    vehicle : Unicycle
+    precision, gain, tube_fraction, heading_bound : float
+        See :func:`~transverse.trackers.factory.tracker_for_vehicle`; b = eps eta =
+        tan(heading_bound) (the heading part of f is arctan(b cos alpha)), and eps is set
+        from the position radius of f.
+    funnel_rate : float, optional
+        A first tube fitted to the initial error shrinks to the target at this rate (1/s),
+        as the chart trackers' does (:meth:`Tube.start`); default None, a fixed tube.
+    first_tube : float
+        With a funnel: the first tube is at least this many times the target.
+    """
+
+    def __init__(self, vehicle: Vehicle, precision: float, *, gain: float = 1.0,
+                 tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
+                 funnel_rate: float | None = None, first_tube: float = 1.0) -> None:
+        self.vehicle = vehicle
+        self.name = "unicycle-se2"
+        self.precision = positive(precision, "precision")
+        self.gain = positive(gain, "gain")
+        self.tube_fraction = check_fraction(tube_fraction)
+        self.heading_bound = angle_bound(heading_bound, "heading_bound")
+        b = float(np.tan(self.heading_bound))
+
+        def sizing(radius: float) -> tuple[float, float]:
+            return math.log(radius / se2_radius(b)), math.log(b)
+
+        radius = self.tube_fraction * self.precision
+        self.tube = Tube(sizing, radius, TubeBounds(radius, self.heading_bound),
+                         funnel_rate=funnel_rate, first_tube=first_tube)
+        A, B = self.tube.log_target
+        self.eps = math.exp(A)
+        self.eta = math.exp(B) / self.eps
+        self.f = SE2TransverseFunction(self.eps, self.eta)
+        self.n_angles = 1
+        self._kernel = se2_kernel(vehicle, self.gain)
+        super().__init__()
+
+    def evaluate(self, t, q, alpha, pose, twist):
+        size = self.tube.size(t)
+        if q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and type(size[0]) is float:
+            try:
+                out = self._kernel(*q.tolist(), *pose.tolist(), *twist.tolist(),
+                                   *alpha.tolist(), *size)
+            except (ArithmeticError, ValueError):
+                pass  # an overflow or a division by zero: the array path gives inf / nan
+            else:
+                return np.array(out[:2]), np.array(out[2:])
+        rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
+        v, om, alpha_dot = se2_controls(rel, comp.split(alpha)[0], comp.split(twist), size,
+                                        self.gain)
+        return comp.join((v, om)), comp.join((alpha_dot,))
+
+    def z(self, t, q, alpha, ref_pose) -> np.ndarray:
+        """z = g~ f(alpha)^-1 as (..., 3): (z_x, z_y, z_theta), z_theta wrapped.
+
+        The law gives z_p' = -k1 z_p and z_theta' = -k2 z_theta.
+        """
+        q = np.asarray(q, dtype=float)
+        t = np.asarray(t, dtype=float).reshape(-1, *[1] * (q.ndim - 2)) if q.ndim > 1 else t
+        a, b, _, _ = self.tube.size(t)
+        rel = comp.split(self.vehicle.relative(q, np.asarray(ref_pose, dtype=float)))
+        z, _ = se2_error(rel, np.asarray(alpha, dtype=float)[..., 0], a, b)
+        return comp.join(z)
+
+    def _cost_data(self, q, ref_pose):
+        a, b, _, _ = self.start_size()
+        return (*comp.split(self.vehicle.relative(q, ref_pose)), a, b)
+
+    def _alpha_cost(self, data, index, alpha):
+        *rel, a, b = data
+        rows = [part[index, None] for part in rel]
+        if np.ndim(a):  # one first tube per robot
+            a, b = a[index, None], b[index, None]
+        (zx, zy, zth), _ = se2_error(rows, alpha[..., 0], a, b)
+        return zx**2 + zy**2 + zth**2
+
+    def describe(self):
+        return {"controller": "transverse", "law": "SE(2) (docs/math.md section 6)",
+                "chart": "se2", "eps": self.eps, "eta": self.eta, "k1": self.gain,
+                "k2": self.gain, "tube_radius": self.tube.position_radius,
+                "tube_heading_bound": self.tube.heading_bound,
+                "tube_fraction": self.tube_fraction,
+                **({"funnel_rate": self.tube.funnel_rate} if self.tube.funnel_rate else {})}
