@@ -11,9 +11,24 @@ Usage: python benchmarks/bench_compare.py [--quick] [--out DIR]
 from __future__ import annotations
 
 import argparse
+import subprocess
 import time
+from pathlib import Path
 
 from transverse.compare import QUICK_SCENARIOS, compare
+
+
+def git_commit() -> str | None:
+    """This checkout's commit (with "+changes" if the tree is dirty), or None outside one."""
+    here = Path(__file__).resolve().parent
+    try:
+        sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here,
+                             capture_output=True, text=True, timeout=5, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=here, capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return sha.stdout.strip() + ("+changes" if dirty.stdout.strip() else "")
 
 
 def main() -> None:
@@ -23,8 +38,9 @@ def main() -> None:
     args = parser.parse_args()
     options = ({"scenarios": list(QUICK_SCENARIOS), "duration": 8.0,
                 "transient": 5.0} if args.quick else {})
+    commit = git_commit()
     tic = time.perf_counter()
-    cmp = compare(**options)
+    cmp = compare(**options, commit=commit)
     total = time.perf_counter() - tic
     print(cmp.to_markdown())
     print()

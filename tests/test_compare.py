@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import csv
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from PIL import Image
 
+from transverse import cli
 from transverse.compare import CONTROLLERS, SCENARIOS, Scenario, compare
 from transverse.errors import ParameterError
 
@@ -85,7 +84,8 @@ def test_a_run_that_stops_is_a_row_of_the_table_not_an_exception(tmp_path):
 
 def test_files(tmp_path):
     cmp = compare(["transverse-se2", "kanayama"], ["still", "sideways"], duration=4.0,
-                  transient=2.0)
+                  transient=2.0, commit="abc1234")
+    assert cmp.commit == "abc1234"
     written = cmp.write(tmp_path / "out")
     assert sorted(p.name for p in written) == ["comparison.csv", "comparison.md",
                                                 "comparison.png"]
@@ -102,6 +102,7 @@ def test_files(tmp_path):
                                                        rel=1e-5)
     md = (tmp_path / "out" / "comparison.md").read_text()
     assert "| controller | still | sideways |" in md and "Precision 0.2 m" in md
+    assert "; commit abc1234." in md.splitlines()[0]
     with Image.open(tmp_path / "out" / "comparison.png") as img:
         assert img.size[0] > 500
 
@@ -110,6 +111,7 @@ def test_own_scenario_and_bad_input():
     own = Scenario("parked", "still", (0.0, -0.3, 0.2), "my start")
     cmp = compare(["transverse-se2"], [own], duration=3.0, transient=1.0)
     assert cmp.scenarios == ["parked"]
+    assert cmp.commit is None  # only a caller that knows its checkout records one
     start = cmp.results["transverse-se2", "parked"].q[0]
     assert np.allclose(start, [0.0, -0.3, 0.2])
     with pytest.raises(ParameterError, match="unknown controller 'pid'"):
@@ -122,14 +124,18 @@ def test_own_scenario_and_bad_input():
         cmp.row("kanayama", "parked")
 
 
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "transverse.cli", "compare", *args],
-                          capture_output=True, text=True, timeout=600)
+def compare_cli(*args) -> int:
+    """``transverse compare ARGS`` in this process: its exit status."""
+    try:
+        return cli.main(["compare", *map(str, args)])
+    except SystemExit as exc:  # argparse's own errors exit rather than return
+        return exc.code
 
 
-def test_cli_quick_runs_every_controller(tmp_path):
-    proc = run("--quick", "--out", tmp_path)
-    assert proc.returncode == 0, proc.stderr
+def test_cli_quick_runs_every_controller(tmp_path, capsys):
+    status = compare_cli("--quick", "--out", tmp_path)
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
     assert {p.name for p in tmp_path.iterdir()} == {"comparison.csv", "comparison.md",
                                                     "comparison.png"}
     with open(tmp_path / "comparison.csv") as fh:
@@ -140,7 +146,7 @@ def test_cli_quick_runs_every_controller(tmp_path):
         if r["controller"] in TRANSVERSE:
             assert r["held"] == "True"
     for c in CONTROLLERS:
-        assert f"| {c} |" in proc.stdout
+        assert f"| {c} |" in captured.out
 
 
 @pytest.mark.parametrize("args, message", [
@@ -149,10 +155,11 @@ def test_cli_quick_runs_every_controller(tmp_path):
     (["--precision", "-1"], "--precision must be a positive number"),
     (["--quick", "--transient", "9"], "transient 9 s must be shorter"),
 ])
-def test_cli_bad_input(tmp_path, args, message):
+def test_cli_bad_input(tmp_path, capsys, args, message):
     out = tmp_path / "out"
-    proc = run(*args, "--out", out)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().count("\n") == 0 and message in proc.stderr
-    assert "Traceback" not in proc.stderr
+    status = compare_cli(*args, "--out", out)
+    stderr = capsys.readouterr().err
+    assert status == 2
+    assert stderr.strip().count("\n") == 0 and message in stderr
+    assert "Traceback" not in stderr
     assert not out.exists()

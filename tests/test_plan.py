@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import shapely
 
+from transverse import cli
 from transverse.errors import ParameterError
 from transverse.planning import Map, footprint_radius, plan, timed_reference, verify_motion
 from transverse.vehicles import Unicycle, make_vehicle
@@ -209,14 +210,19 @@ def test_the_footprint_disc_covers_the_vehicle_in_any_configuration(kind, params
     assert reach > radius - 0.01  # and the bound is nearly attained: not wastefully large
 
 
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "transverse.cli", "plan", *map(str, args)],
-                          capture_output=True, text=True, timeout=300)
+def plan_cli(*args) -> int:
+    """``transverse plan ARGS`` in this process: its exit status."""
+    try:
+        return cli.main(["plan", *map(str, args)])
+    except SystemExit as exc:  # argparse's own errors exit rather than return
+        return exc.code
 
 
 def test_cli_plan(tmp_path):
-    proc = run_cli("--map", MAPS / "narrow-passage.json", "--vehicle", "car", "--out",
-                   tmp_path)
+    # The one run through the installed entry point, in its own process.
+    proc = subprocess.run([sys.executable, "-m", "transverse.cli", "plan", "--map",
+                           str(MAPS / "narrow-passage.json"), "--vehicle", "car", "--out",
+                           str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert {p.name for p in tmp_path.iterdir()} == {"trajectory.csv", "metrics.json",
                                                     "plan.png"}
@@ -235,11 +241,12 @@ def test_cli_plan(tmp_path):
     (["--map", MAPS / "corridor.json", "--wheelbase", "0.4"], "--wheelbase applies to"),
     (["--map", MAPS / "corridor.json", "--planner", "astar"], "astar"),
 ])
-def test_cli_plan_bad_input(tmp_path, args, message):
+def test_cli_plan_bad_input(tmp_path, capsys, args, message):
     out = tmp_path / "out"
-    proc = run_cli(*args, "--out", out)
-    assert proc.returncode == 2, proc.stderr
-    assert message in proc.stderr and proc.stderr.strip().count("\n") == 0
+    status = plan_cli(*args, "--out", out)
+    stderr = capsys.readouterr().err
+    assert status == 2, stderr
+    assert message in stderr and stderr.strip().count("\n") == 0
     assert not out.exists()
 
 
@@ -256,27 +263,29 @@ MALFORMED = {
 
 
 @pytest.mark.parametrize("name", MALFORMED)
-def test_cli_malformed_map(tmp_path, name):
+def test_cli_malformed_map(tmp_path, capsys, name):
     text, message = MALFORMED[name]
     (tmp_path / name).write_text(text)
-    proc = run_cli("--map", tmp_path / name, "--start", "1,1,0", "--goal", "2,2,0", "--out",
-                   tmp_path / "out")
-    assert proc.returncode == 2, proc.stderr
-    assert message in proc.stderr and proc.stderr.strip().count("\n") == 0
-    assert "Traceback" not in proc.stderr
+    status = plan_cli("--map", tmp_path / name, "--start", "1,1,0", "--goal", "2,2,0", "--out",
+                      tmp_path / "out")
+    stderr = capsys.readouterr().err
+    assert status == 2, stderr
+    assert message in stderr and stderr.strip().count("\n") == 0
+    assert "Traceback" not in stderr
     assert not (tmp_path / "out").exists()
 
 
-def test_cli_start_in_collision_and_unreachable_goal(tmp_path):
+def test_cli_start_in_collision_and_unreachable_goal(tmp_path, capsys):
     walled = tmp_path / "walled.json"
     walled.write_text(json.dumps({"bounds": [0, 0, 10, 4],
                                   "obstacles": [{"polygon": [[4.5, 0], [5.5, 0], [5.5, 4],
                                                              [4.5, 4]]}]}))
-    proc = run_cli("--map", walled, "--start", "5,2,0", "--goal", "9,2,0", "--out",
-                   tmp_path / "a")
-    assert proc.returncode == 2 and "start (5, 2) is 0 m from an obstacle" in proc.stderr
-    proc = run_cli("--map", walled, "--start", "1,2,0", "--goal", "9,2,0", "--time-limit",
-                   "0.1", "--out", tmp_path / "b")
-    assert proc.returncode == 2 and "no path exists" in proc.stderr
-    assert proc.stderr.strip().count("\n") == 0
+    status = plan_cli("--map", walled, "--start", "5,2,0", "--goal", "9,2,0", "--out",
+                      tmp_path / "a")
+    assert status == 2 and "start (5, 2) is 0 m from an obstacle" in capsys.readouterr().err
+    status = plan_cli("--map", walled, "--start", "1,2,0", "--goal", "9,2,0", "--time-limit",
+                      "0.1", "--out", tmp_path / "b")
+    stderr = capsys.readouterr().err
+    assert status == 2 and "no path exists" in stderr
+    assert stderr.strip().count("\n") == 0
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

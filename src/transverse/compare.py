@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import math
-import subprocess
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -143,7 +142,7 @@ class Comparison:
     precision, rate, duration, transient : float
         The common setting.
     commit : str or None
-        The git commit of the source that ran, when known.
+        The git commit of the source that ran, when the caller of :func:`compare` gave it.
     """
 
     rows: list[dict]
@@ -266,7 +265,8 @@ def _csv_value(v):
 def compare(controllers: Sequence[str] | None = None,
             scenarios: Sequence[str | Scenario] | None = None, *, precision: float = 0.2,
             rate: float = 100.0, duration: float = 20.0, transient: float | None = None,
-            progress: Callable[[str], None] | None = None) -> Comparison:
+            progress: Callable[[str], None] | None = None,
+            commit: str | None = None) -> Comparison:
     """Run every controller on every scenario, from the same starts, at one control rate.
 
     Parameters
@@ -284,6 +284,10 @@ def compare(controllers: Sequence[str] | None = None,
         the duration).
     progress : callable, optional
         Called with a one-line message before each run.
+    commit : str, optional
+        The git commit of the source, recorded in :attr:`Comparison.commit` and the
+        markdown's header. The library does not run git; a script that knows its checkout
+        passes it (``benchmarks/bench_compare.py`` does).
 
     Returns
     -------
@@ -332,18 +336,6 @@ def compare(controllers: Sequence[str] | None = None,
             rows.append({**setting, "status": "ok", "held": m["holds"],
                          **{k: m[k] for k in _RUN_FIELDS if k not in ("held",)}})
             results[c, scenario.name] = result
-    return Comparison(rows, results, precision, rate, duration, transient, _commit(),
+    return Comparison(rows, results, precision, rate, duration, transient, commit,
                       names, [s.name for s in chosen])
 
-
-def _commit() -> str | None:
-    """The source's git commit (with "+changes" if the tree is dirty), when in a checkout."""
-    here = Path(__file__).resolve().parent
-    try:
-        sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here,
-                             capture_output=True, text=True, timeout=5, check=True)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=here, capture_output=True, text=True, timeout=5)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return sha.stdout.strip() + ("+changes" if dirty.stdout.strip() else "")
