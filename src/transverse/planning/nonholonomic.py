@@ -27,7 +27,7 @@ from shapely.geometry.base import BaseGeometry
 
 from .._validate import positive
 from ..errors import ParameterError
-from .geometric import (
+from ._ompl import (
     PLANNERS,
     _budget,
     _check_bounds,

@@ -1,0 +1,194 @@
+"""Reference CSV files: reading, checking and writing.
+
+:meth:`~transverse.references.Reference.from_csv` and
+:meth:`~transverse.references.Reference.to_csv` document the format and the interpolation and
+delegate to :func:`read_csv` and :func:`write_csv`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import NoReturn
+
+import numpy as np
+from scipy.interpolate import BSpline, CubicHermiteSpline, make_smoothing_spline
+
+from ..errors import InputFileError, ParameterError, ShapeError
+from .state import Evaluator, ReferenceState
+
+__all__ = ["read_csv", "write_csv"]
+
+_POSE_COLUMNS = ("t", "x", "y", "theta")
+_VELOCITY_COLUMNS = ("vx", "vy", "omega")
+_CSV_HEADER = ",".join(_POSE_COLUMNS + _VELOCITY_COLUMNS)
+# make_smoothing_spline needs at least 5 points; a Hermite spline needs 2.
+_MIN_ROWS_WITH_VELOCITY = 2
+_MIN_ROWS_WITHOUT_VELOCITY = 5
+
+
+def read_csv(path: Path) -> tuple[Evaluator, float, float]:
+    """Read a reference CSV into a motion; see :meth:`~transverse.references.Reference.from_csv`.
+
+    Parameters
+    ----------
+    path : Path
+        The CSV file.
+
+    Returns
+    -------
+    evaluate : callable
+        ``evaluate(t) -> (pose, velocity)``: the interpolating spline and its derivative.
+    t0, t_end : float
+        The first and last ``t`` of the file.
+
+    Raises
+    ------
+    InputFileError
+        For a file that cannot be read or breaks the format.
+    """
+    columns, data = _read_rows(path)
+    t = data[:, columns.index("t")]
+    pose = data[:, [columns.index(c) for c in _POSE_COLUMNS[1:]]]
+    pose[:, 2] = np.unwrap(pose[:, 2])
+    if "vx" in columns:
+        velocity = data[:, [columns.index(c) for c in _VELOCITY_COLUMNS]]
+        pose_fn = CubicHermiteSpline(t, pose, velocity, axis=0, extrapolate=False)
+    else:
+        # One smoothing parameter per coordinate: x, y and theta differ in scale.
+        parts = [make_smoothing_spline(t, pose[:, i]) for i in range(3)]
+        # Their knots depend on t alone, so the three share them and form one spline.
+        coefficients = np.stack([p.c for p in parts], axis=-1)
+        pose_fn = BSpline(parts[0].t, coefficients, parts[0].k, extrapolate=False)
+    velocity_fn = pose_fn.derivative()
+
+    def evaluate(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return pose_fn(times), velocity_fn(times)
+
+    return evaluate, float(t[0]), float(t[-1])
+
+
+def write_csv(
+    path: str | os.PathLike, t, states: Callable[[np.ndarray], ReferenceState], name: str
+) -> None:
+    """Write the ``t,x,y,theta,vx,vy,omega`` rows of ``states(t)``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Output file; nothing is written if ``t`` is refused.
+    t : array_like, shape (n,)
+        Strictly increasing times.
+    states : callable
+        ``states(t) -> ReferenceState``: the reference's
+        :meth:`~transverse.references.Reference.at`.
+    name : str
+        The reference's name, written in the leading comment.
+
+    Raises
+    ------
+    ShapeError
+        If ``t`` is not a non-empty 1-D array.
+    ParameterError
+        If ``t`` is not strictly increasing.
+    """
+    times = np.asarray(t, dtype=float)
+    if times.ndim != 1 or times.size == 0:
+        raise ShapeError(f"t must be a non-empty 1-D array of times, got shape {times.shape}")
+    if np.any(np.diff(times) <= 0):
+        raise ParameterError("t must be strictly increasing to be written to a CSV")
+    rows = np.column_stack([times, states(times).as_array()])
+    np.savetxt(
+        path,
+        rows,
+        fmt="%.17g",
+        delimiter=",",
+        header=f"# reference {name}\n{_CSV_HEADER}",
+        comments="",
+    )
+
+
+def _read_rows(path: Path) -> tuple[list[str], np.ndarray]:
+    """Parse and check a reference CSV; return its column names and data, (rows, columns)."""
+
+    def fail(problem: str, line: int | None = None) -> NoReturn:
+        where = f"{path}: " if line is None else f"{path}: line {line}: "
+        raise InputFileError(where + problem)
+
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        fail("file not found")
+    except (OSError, UnicodeDecodeError) as exc:
+        fail(f"cannot read the file ({exc})")
+
+    lines = [
+        (number, line.strip())
+        for number, line in enumerate(text.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not lines:
+        fail("no header: the file is empty or has only comments")
+    header_line, header = lines[0]
+    columns = [name.strip() for name in header.split(",")]
+    _check_columns(columns, lambda problem: fail(problem, header_line))
+
+    rows = []
+    for number, line in lines[1:]:
+        fields = line.split(",")
+        if len(fields) != len(columns):
+            fail(f"expected {len(columns)} values ({','.join(columns)}), got {len(fields)}", number)
+        row = []
+        for column, field in zip(columns, fields, strict=True):
+            try:
+                value = float(field)
+            except ValueError:
+                fail(f"column {column!r}: {field.strip()!r} is not a number", number)
+            if not math.isfinite(value):
+                fail(f"column {column!r}: {field.strip()!r} is not finite", number)
+            row.append(value)
+        rows.append(row)
+
+    needed = _MIN_ROWS_WITH_VELOCITY if "vx" in columns else _MIN_ROWS_WITHOUT_VELOCITY
+    if len(rows) < needed:
+        fail(
+            f"{len(rows)} data rows; at least {needed} are needed "
+            f"({_MIN_ROWS_WITH_VELOCITY} with velocity columns, "
+            f"{_MIN_ROWS_WITHOUT_VELOCITY} without)"
+        )
+    data = np.array(rows)
+    t = data[:, columns.index("t")]
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        i = bad[0] + 1
+        fail(
+            f"t = {t[i]:.17g} does not increase from the previous row's t = {t[i - 1]:.17g} "
+            "(t must be strictly increasing)",
+            lines[1 + i][0],
+        )
+    return columns, data
+
+
+def _check_columns(columns: list[str], fail: Callable[[str], NoReturn]) -> None:
+    allowed = _POSE_COLUMNS + _VELOCITY_COLUMNS
+    repeated = sorted({c for c in columns if columns.count(c) > 1})
+    if repeated:
+        fail(f"column(s) {', '.join(repeated)} appear more than once")
+    unknown = [c for c in columns if c not in allowed]
+    if unknown:
+        fail(
+            f"unknown column(s) {', '.join(repr(c) for c in unknown)}; "
+            f"allowed: {', '.join(allowed)}"
+        )
+    missing = [c for c in _POSE_COLUMNS if c not in columns]
+    if missing:
+        fail(f"missing required column(s) {', '.join(missing)} (header must have t,x,y,theta)")
+    given = [c for c in _VELOCITY_COLUMNS if c in columns]
+    if given and len(given) < len(_VELOCITY_COLUMNS):
+        absent = [c for c in _VELOCITY_COLUMNS if c not in columns]
+        fail(
+            f"velocity columns must be all of vx, vy, omega or none; "
+            f"has {', '.join(given)} but not {', '.join(absent)}"
+        )
