@@ -1,16 +1,21 @@
-"""The installed command, run as a subprocess: demo, track, help, version and bad input.
+"""The command line: demo, track, help, version and bad input.
 
-Runs are short (a few seconds of simulated time); the full demo runs once per module.
+Most runs call ``transverse.cli.main`` in this process (a subprocess costs a second of
+imports each); two run the installed command as a subprocess, so that its entry point, its
+exit status and its stderr stay covered as a user sees them. Runs are short (a few seconds
+of simulated time); the full demo runs once per module.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
-import os
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
+import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +23,7 @@ import pytest
 from PIL import Image
 
 import transverse as tv
+from transverse import cli
 
 CMD = [sys.executable, "-m", "transverse.cli"]
 OUTPUTS = {"trajectory.csv", "metrics.json", "tracking.png"}
@@ -29,9 +35,42 @@ HEADERS = {
 POSE_COLUMNS = ["track_x", "track_y", "track_theta", "ref_x", "ref_y", "ref_theta"]
 
 
-def run(*args, cwd=None):
-    return subprocess.run([*CMD, *map(str, args)], capture_output=True, text=True,
+@dataclass
+class Outcome:
+    """What a run of the command left: exit status, its output and the warnings it raised."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+    warnings: list[str] = field(default_factory=list)
+
+
+def run(*args) -> Outcome:
+    """``transverse ARGS`` in this process.
+
+    ``main`` returns the status of a run and of a TransverseError (2); argparse's errors,
+    --help and --version leave by SystemExit instead, so both are turned into the status
+    the command would exit with. Output is captured with redirect_stdout rather than capsys
+    so that a module fixture (the demo) can run it too. Warnings are recorded, not left to
+    pytest: in a subprocess they would be lines on stderr.
+    """
+    out, err = io.StringIO(), io.StringIO()
+    with (warnings.catch_warnings(record=True) as caught, contextlib.redirect_stdout(out),
+          contextlib.redirect_stderr(err)):
+        warnings.simplefilter("always")
+        try:
+            status = cli.main([str(a) for a in args])
+        except SystemExit as stop:
+            status = 0 if stop.code is None else stop.code
+    return Outcome(status, out.getvalue(), err.getvalue(),
+                   [f"{w.category.__name__}: {w.message}" for w in caught])
+
+
+def run_installed(*args, cwd=None) -> Outcome:
+    """``python -m transverse.cli ARGS`` as a subprocess (warnings would be on its stderr)."""
+    done = subprocess.run([*CMD, *map(str, args)], capture_output=True, text=True,
                           timeout=300, cwd=cwd)
+    return Outcome(done.returncode, done.stdout, done.stderr)
 
 
 def read_trajectory(path: Path) -> dict[str, np.ndarray]:
@@ -94,10 +133,12 @@ def test_help(command):
         assert "--out" in out.stdout
 
 
-def test_version():
-    out = run("--version")
-    assert out.returncode == 0
+def test_version_of_the_installed_command():
+    # A subprocess: the module's entry point (``raise SystemExit(main())``) as it is run.
+    out = run_installed("--version")
+    assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == f"transverse {tv.__version__}"
+    assert out.stderr == ""
 
 
 # --- demo -------------------------------------------------------------------------------
@@ -105,20 +146,27 @@ def test_version():
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
-    """`transverse demo` with its default arguments, run once in an empty folder."""
+    """`transverse demo --no-animation`, otherwise its defaults, run once in an empty folder.
+
+    Without the GIFs (a third of the run's time); test_track_animate_writes_a_gif checks
+    that the command writes one, and test_plotting the GIFs of both vehicles.
+    """
     cwd = tmp_path_factory.mktemp("demo")
-    out = run("demo", cwd=cwd)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(cwd)  # the default --out is relative: ./transverse-demo
+        out = run("demo", "--no-animation")
     return out, cwd / "transverse-demo"
 
 
 def test_demo_exits_0_and_prints_a_summary_of_both_vehicles(demo):
-    out, _ = demo
+    out, folder = demo
     assert out.returncode == 0, out.stderr
     rows = {line.split()[0]: line.split() for line in out.stdout.splitlines()
             if line.split() and line.split()[0] in {"unicycle", "car"}}
     assert set(rows) == {"unicycle", "car"}
     for row in rows.values():
         assert row[-2] == "yes"  # the precision holds after the transient
+    assert f"files in {folder.resolve()}/" in out.stdout
 
 
 @pytest.mark.parametrize("vehicle", ["unicycle", "car"])
@@ -126,7 +174,7 @@ def test_demo_writes_files_that_meet_the_precision(demo, vehicle):
     out, folder = demo
     assert out.returncode == 0, out.stderr
     folder = folder / vehicle
-    assert {p.name for p in folder.iterdir()} == OUTPUTS | {"tracking.gif"}
+    assert {p.name for p in folder.iterdir()} == OUTPUTS  # --no-animation: no GIF
 
     traj = read_trajectory(folder / "trajectory.csv")
     check_header(traj, vehicle)
@@ -147,8 +195,6 @@ def test_demo_writes_files_that_meet_the_precision(demo, vehicle):
 
     with Image.open(folder / "tracking.png") as png:
         png.verify()
-    with Image.open(folder / "tracking.gif") as gif:
-        assert gif.format == "GIF" and gif.n_frames > 1
 
 
 # --- track ------------------------------------------------------------------------------
@@ -322,43 +368,45 @@ BAD_TRACK = {
 }
 
 
-def check_refused(out, word: str, out_dir: Path) -> None:
+def check_refused(out: Outcome, word: str, out_dir: Path) -> None:
     assert out.returncode == 2, (out.stdout, out.stderr)
     lines = out.stderr.splitlines()
     assert len(lines) == 1, out.stderr
     assert lines[0].startswith("transverse ") and ": error: " in lines[0]
     assert word in lines[0]
     assert "Traceback" not in out.stderr
+    assert out.warnings == []
     assert output_files(out_dir) == []
 
 
-@pytest.fixture(scope="module")
-def refused(tmp_path_factory):
-    """Every BAD_TRACK case run once, a few at a time: {case: (process, its --out)}."""
-    cwd = tmp_path_factory.mktemp("bad")
+def in_a_folder_of_reference_files(folder: Path, monkeypatch) -> None:
+    """Write the good and the bad reference files into ``folder`` and work there."""
     for name, (text, _) in BAD_FILES.items():
-        (cwd / f"{name}.csv").write_text(text)
-    (cwd / "r.csv").write_text(reference_csv())
-    outs = {case: cwd / f"out-{i}" for i, case in enumerate(BAD_TRACK)}
-
-    def attempt(case):
-        return run("track", *BAD_TRACK[case][0], "--out", outs[case], cwd=cwd)
-
-    with ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
-        done = dict(zip(BAD_TRACK, pool.map(attempt, BAD_TRACK), strict=True))
-    return {case: (done[case], outs[case]) for case in BAD_TRACK}
+        (folder / f"{name}.csv").write_text(text)
+    (folder / "r.csv").write_text(reference_csv())
+    monkeypatch.chdir(folder)
 
 
 @pytest.mark.parametrize("case", BAD_TRACK)
-def test_track_refuses_bad_input(refused, case):
-    out, out_dir = refused[case]
-    check_refused(out, BAD_TRACK[case][1], out_dir)
+def test_track_refuses_bad_input(tmp_path, monkeypatch, case):
+    in_a_folder_of_reference_files(tmp_path, monkeypatch)
+    out = run("track", *BAD_TRACK[case][0], "--out", tmp_path / "out")
+    check_refused(out, BAD_TRACK[case][1], tmp_path / "out")
 
 
-def test_the_good_reference_file_of_the_bad_input_tests_is_accepted(tmp_path):
+def test_the_installed_command_refuses_bad_input_with_one_line_and_exit_status_2(tmp_path):
+    # A subprocess: the status of main's TransverseError reaches the shell through the
+    # module's entry point, with nothing else on stderr (no traceback, no warning).
+    args, word = BAD_TRACK["reference file unsorted"]
+    (tmp_path / "unsorted.csv").write_text(BAD_FILES["unsorted"][0])
+    out = run_installed("track", *args, "--out", "out", cwd=tmp_path)
+    check_refused(out, word, tmp_path / "out")
+
+
+def test_the_good_reference_file_of_the_bad_input_tests_is_accepted(tmp_path, monkeypatch):
     # So each bad file above is refused for its one defect.
-    (tmp_path / "r.csv").write_text(reference_csv())
-    out = run("track", *UNICYCLE, "--reference-file", "r.csv", "--out", "out", cwd=tmp_path)
+    in_a_folder_of_reference_files(tmp_path, monkeypatch)
+    out = run("track", *UNICYCLE, "--reference-file", "r.csv", "--out", "out")
     assert out.returncode == 0, out.stderr
     assert {p.name for p in (tmp_path / "out").iterdir()} == OUTPUTS
 
