@@ -40,24 +40,27 @@ def fitted_rate(t, error, low=1e-9, high=1e-3):
     return -np.polyfit(t[tail], np.log(error[tail]), 1)[0]
 
 
-@pytest.mark.parametrize("x_tilde0", [np.array([0.0, 0.0, 1000.0]),
-                                      np.array([700.0, 0.0, -700.0])])
-def test_prop1_bounded_control_and_rate_k0_from_states_of_size_1e3(x_tilde0):
-    # Starts with x~2 = 0: the block (x~1, x~2) then shrinks along its ray, so x~2 stays 0
-    # and x~3 is not inflated through x~2 u1 (the generic start is the slow test below).
-    law, t, U, error, bound = run_prop1(x_tilde0, k=(0.01, 0.01), duration=28.0, rtol=1e-9)
+# Prop. 1 holds from every start and for every k_i > 0, so any start is a test of it; what
+# makes one a test of the saturation is its depth k_i |x~^i|. The law's term is
+# k0 sat(x~)^i = (k0 / k_i) y / (1 + |y|) with y = k_i x~^i, so (x~, k) -> (lam x~, k / lam)
+# keeps every y and rescales the term by lam: starts of size 1e2 with k_i = 0.1 are as deep
+# in saturation (k_i |x~^i| = 7 to 10, |U| reaching 0.5-0.8 of its bound) as starts of size
+# 1e3 with k_i = 0.01, without the angle rates ~ |U| / sigma_min of a ten times larger
+# bound, which make that loop stiff (a minute of DOP853 from a generic start). On the rays
+# x~2 = 0 the block (x~1, x~2) shrinks along its ray, so x~3 is not driven through x~2 u1;
+# the generic start (every block non-zero, x~2 != 0) is, which is the cascade of the proof.
+@pytest.mark.parametrize("x_tilde0", [np.array([0.0, 0.0, 100.0]),
+                                      np.array([70.0, 0.0, -70.0]),
+                                      np.array([70.0, -4.0, -100.0])],
+                         ids=["ray-x3", "ray-x1-x3", "generic"])
+def test_prop1_bounded_control_and_rate_k0_from_saturated_states(x_tilde0):
+    k = (0.1, 0.1)
+    law, t, U, error, bound = run_prop1(x_tilde0, k=k, duration=28.0, rtol=1e-9)
+    depth = [k_i * np.linalg.norm(x_tilde0[block])
+             for k_i, block in zip(k, law.blocks, strict=True)]
+    assert max(depth) >= 7  # the start is deep in saturation, as described above
     assert np.linalg.norm(U, axis=1).max() <= bound
     assert error[-1] < 1e-6 * error[0]
-    assert fitted_rate(t, error) == pytest.approx(law.k0, rel=0.05)
-
-
-@pytest.mark.slow
-def test_prop1_from_a_generic_state_of_size_1e3():
-    # x~2(0) != 0 makes x~3 grow to ~1e4 through x~2 u1 before it decays (the cascade in
-    # Prop. 1's proof): about two minutes of integration.
-    law, t, U, error, bound = run_prop1(np.array([700.0, -40.0, -1000.0]), k=(0.01, 5e-4),
-                                        duration=40.0, rtol=1e-9)
-    assert np.linalg.norm(U, axis=1).max() <= bound
     assert fitted_rate(t, error) == pytest.approx(law.k0, rel=0.05)
 
 
