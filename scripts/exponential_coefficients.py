@@ -14,8 +14,10 @@ E_l = exp(mu_l sin(a_l) X_1 + nu_l cos(a_l) e_{l-1}) (``ChainTransverseFunction`
 - n = 7, 8: the stored product coefficients, nu_l = mu_l^(l-2) (a free search at n = 7
   found only non-transverse candidates).
 
-Each is rescaled to unit size (max |f| = 1), certified (not written unless it holds), and
-its control gain measured on a grid with refinement.
+Each is rescaled to unit size (max |f| = 1), certified (not written unless it holds, and
+then with the record of its certificate in chain_mu_certified.json, see
+``transverse.functions.search.certificate_record``), and its control gain measured on a grid
+with refinement.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from scipy.optimize import brentq
 
 import transverse as tv
 from transverse.functions.chain import ChainTransverseFunction, stored_coefficients
+from transverse.functions.search import certificate_record, write_certificate_records
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "transverse" / "data" / "chain_mu.json"
 TUNED = {
@@ -50,6 +53,7 @@ def main(argv: list[str]) -> int:
     dims = [int(a) for a in argv] or [5, 6, 7, 8]
     table = json.loads(DATA.read_text())
     section = table.setdefault("exponential", {})
+    records = {}
     for n in dims:
         if n in TUNED:
             mu, nu, origin = TUNED[n]
@@ -70,8 +74,10 @@ def main(argv: list[str]) -> int:
             section[str(n)] = {"mu": list(f.mu), "nu": list(f.nu), "construction": "exponential",
                                "score": origin, "min_singular_value": cert.min_singular_value,
                                "size": f.size, "effort": gain, "product_effort": product_gain}
+            records[n] = certificate_record(f, cert)
     table["exponential"] = dict(sorted(section.items(), key=lambda kv: int(kv[0])))
     DATA.write_text(json.dumps(table, indent=2) + "\n")
+    write_certificate_records(DATA.with_name("chain_mu_certified.json"), "exponential", records)
     return 0
 
 

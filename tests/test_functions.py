@@ -6,8 +6,9 @@ import sympy as sp
 
 import transverse as tv
 from transverse.functions.chain import ChainTransverseFunction, stored_coefficients
+from transverse.functions.search import certified_records, coefficient_digest
 
-RNG = np.random.default_rng(12345)
+SEED = 12345
 
 
 def prop2_symbolic(mu):
@@ -30,7 +31,7 @@ def test_value_and_jacobian_match_proposition_2(mu):
     expr, angles = prop2_symbolic(mu)
     reference = tv.SymbolicTransverseFunction(expr, angles)
     f = ChainTransverseFunction(mu, construction="paper")
-    alpha = RNG.uniform(-7, 7, (50, len(mu)))
+    alpha = np.random.default_rng(SEED).uniform(-7, 7, (50, len(mu)))
     np.testing.assert_allclose(f.value(alpha), reference.value(alpha), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(f.jacobian(alpha), reference.jacobian(alpha), rtol=1e-12,
                                atol=1e-12)
@@ -49,19 +50,59 @@ def test_det_H_of_f3_is_eps2_mu2_over_2_everywhere(mu, eps):
 def test_dilation_scales_component_k_by_eps_to_its_weight():
     f1 = tv.chain_transverse_function(6)
     f = tv.chain_transverse_function(6, eps=0.3)
-    alpha = RNG.uniform(0, 2 * np.pi, (20, 4))
+    alpha = np.random.default_rng(SEED).uniform(0, 2 * np.pi, (20, 4))
     weights = np.array([1, 1, 2, 3, 4, 5])
     np.testing.assert_allclose(f.value(alpha), f1.value(alpha) * 0.3**weights, rtol=1e-13)
 
 
 SHIPPED = [(n, c) for c in ("product", "exponential")
            for n in sorted(stored_coefficients(c))]
+# Certifying takes 2-4 s a function for n = 5..8 and the same on every run: the suite
+# re-certifies n <= 5 and, for every n, checks that the shipped coefficients are exactly
+# those that were certified; benchmarks/bench_certify.py re-certifies all of them.
+RECERTIFIED_UP_TO = 5
+
+
+def test_every_certificate_record_is_of_a_shipped_entry():
+    records = certified_records()
+    assert set(records) == {"product", "exponential"}
+    for construction, table in records.items():
+        assert set(table) == set(stored_coefficients(construction))
 
 
 @pytest.mark.parametrize(("n", "construction"), SHIPPED)
-def test_shipped_coefficients_are_certified_and_of_unit_size(n, construction):
+def test_shipped_coefficients_are_those_certified_and_of_unit_size(n, construction):
+    """Each shipped entry hashes to the record of its certificate, so that coefficients
+    edited without re-certification (scripts/certify_stored_coefficients.py) fail here, and
+    the record is of a certificate that holds, with the figures stored in chain_mu.json.
+    Certification itself is in the next test for n <= 5 and in benchmarks/bench_certify.py
+    for every n."""
     f = tv.chain_transverse_function(n, construction=construction)
     assert f.construction == construction
+    record = certified_records()[construction][n]
+    assert coefficient_digest(f) == record["sha256"], \
+        "coefficients changed without re-certification: scripts/certify_stored_coefficients.py"
+    assert record["holds"]
+    # The double-precision minimum was confirmed in 50 digits at its point.
+    assert record["verified_min_singular_value"] == pytest.approx(
+        record["scaled_min_singular_value"], rel=1e-2)
+    assert record["min_singular_value"] == pytest.approx(
+        stored_coefficients(construction)[n]["min_singular_value"], rel=0.05)
+    # Unit size: random points never exceed 1 and the refined maximum reaches it.
+    alpha = np.random.default_rng(SEED).uniform(0, 2 * np.pi, (20_000, n - 2))
+    assert np.linalg.norm(f.value(alpha), axis=-1).max() <= 1 + 1e-9
+    assert f.size == pytest.approx(1.0, abs=1e-6)
+    # eps <= 1 bounds |f_eps| by eps.
+    small = tv.chain_transverse_function(n, eps=0.25, construction=construction)
+    assert np.linalg.norm(small.value(alpha), axis=-1).max() <= 0.25 + 1e-9
+
+
+@pytest.mark.parametrize(("n", "construction"),
+                         [(n, c) for n, c in SHIPPED if n <= RECERTIFIED_UP_TO])
+def test_shipped_coefficients_are_certified_as_recorded(n, construction):
+    """The shipped functions of n <= 5 re-certified (n = 6..8: benchmarks/bench_certify.py),
+    with the figures of their record and of chain_mu.json."""
+    f = tv.chain_transverse_function(n, construction=construction)
     cert = tv.certify(tv.ChainSystem(n), f)
     assert cert.holds, cert.message
     # The double-precision minimum is confirmed in 50 digits at its point.
@@ -69,13 +110,10 @@ def test_shipped_coefficients_are_certified_and_of_unit_size(n, construction):
                                                              rel=1e-2)
     assert cert.min_singular_value == pytest.approx(
         stored_coefficients(construction)[n]["min_singular_value"], rel=0.05)
-    # Unit size: random points never exceed 1 and the refined maximum reaches it.
-    alpha = RNG.uniform(0, 2 * np.pi, (20_000, n - 2))
-    assert np.linalg.norm(f.value(alpha), axis=-1).max() <= 1 + 1e-9
-    assert f.size == pytest.approx(1.0, abs=1e-6)
-    # eps <= 1 bounds |f_eps| by eps.
-    small = tv.chain_transverse_function(n, eps=0.25, construction=construction)
-    assert np.linalg.norm(small.value(alpha), axis=-1).max() <= 0.25 + 1e-9
+    record = certified_records()[construction][n]
+    assert cert.min_singular_value == pytest.approx(record["min_singular_value"], rel=0.05)
+    assert cert.scaled_min_singular_value == pytest.approx(record["scaled_min_singular_value"],
+                                                           rel=0.05)
 
 
 @pytest.mark.parametrize(("n", "zero"), [(3, 0), (4, 1), (5, 1), (6, 3)])
@@ -241,14 +279,23 @@ def test_exponential_construction_is_the_product_of_exact_group_exponentials(n):
 def test_the_stored_exponential_functions_need_less_control_than_the_product(n):
     """The default for n >= 5: a smaller gain from (17)'s right-hand side to (u1, u2), which
     is what makes the trains' controls smaller, and a larger sigma_min. On the product's
-    worst point, and on the exponential's own (from the certificate's search)."""
+    worst point, and on the exponential's own (from the certificate's search).
+
+    The sigma_min compared are those of the certificate records, which are of exactly these
+    coefficients (see test_shipped_coefficients_are_those_certified_and_of_unit_size):
+    certifying both afresh took 4-5 s a dimension here, and is done for n <= 5 by
+    test_shipped_coefficients_are_certified_as_recorded and for every n, with this whole
+    comparison, by benchmarks/bench_certify.py."""
     system = tv.ChainSystem(n)
     exp_f = tv.chain_transverse_function(n)
     prod_f = tv.chain_transverse_function(n, construction="product")
     assert exp_f.construction == "exponential" and prod_f.construction == "product"
-    cert_e, cert_p = tv.certify(system, exp_f), tv.certify(system, prod_f)
-    assert cert_e.holds
-    assert cert_e.min_singular_value > 2 * cert_p.min_singular_value
+    records = certified_records()
+    cert_e, cert_p = records["exponential"][n], records["product"][n]
+    assert coefficient_digest(exp_f) == cert_e["sha256"]
+    assert coefficient_digest(prod_f) == cert_p["sha256"]
+    assert cert_e["holds"]
+    assert cert_e["min_singular_value"] > 2 * cert_p["min_singular_value"]
 
     def gain(f, alpha):
         Hp = np.linalg.pinv(tv.transversality_matrix(system, f, alpha))

@@ -2,13 +2,8 @@
 
 from .base import SymbolicTransverseFunction, TransverseFunction
 from .certify import Certificate, certify, control_gain, transversality_matrix
-from .chain import (
-    ChainTransverseFunction,
-    CoefficientSearch,
-    chain_transverse_function,
-    search_coefficients,
-    stored_coefficients,
-)
+from .chain import ChainTransverseFunction, chain_transverse_function, stored_coefficients
+from .search import CoefficientSearch, search_coefficients
 
 __all__ = [
     "Certificate",

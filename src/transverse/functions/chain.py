@@ -8,53 +8,38 @@ by factors of 1e3 to 1e13; and the product of the exact group exponentials of wh
 factor is the truncation (``"exponential"``), better conditioned for n >= 5 (see
 :class:`ChainTransverseFunction`).
 
-The seed only says that suitable coefficients mu_3..mu_n exist. They are searched here, for
-the function scaled to unit size (max over the torus of |f| = 1), so that eps is an error
-size: for eps <= 1, |f_eps(alpha)| <= eps for every alpha. The product's maximise the
-smallest singular value of H(alpha) over the torus; the exponential construction's
-amplitudes (mu, nu) minimise the control gain sup |E H^+| (n = 5; n = 6 was tuned for
-sigma_min, n = 7, 8 reuse the product's mu). All are committed in
-``transverse/data/chain_mu.json``: ``scripts/search_chain_coefficients.py`` regenerates the
-product's, ``scripts/exponential_coefficients.py`` the exponential ones from their starts.
+The seed only says that suitable coefficients mu_3..mu_n exist. They were searched offline
+(:mod:`transverse.functions.search`) for the function scaled to unit size (max over the
+torus of |f| = 1), so that eps is an error size: for eps <= 1, |f_eps(alpha)| <= eps for
+every alpha. The product's maximise the smallest singular value of H(alpha) over the torus;
+the exponential construction's amplitudes (mu, nu) minimise the control gain sup |E H^+|
+(n = 5; n = 6 was tuned for sigma_min, n = 7, 8 reuse the product's mu). All are committed
+in ``transverse/data/chain_mu.json``, certified: ``scripts/search_chain_coefficients.py``
+regenerates the product's, ``scripts/exponential_coefficients.py`` the exponential ones
+from their starts.
 """
 
 from __future__ import annotations
 
 import json
-import time
-from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from math import factorial
 
 import numpy as np
 import sympy as sp
-from scipy.optimize import brentq, minimize
 
 from .. import _components as comp
 from .._validate import positive
 from ..errors import DimensionError, ParameterError, ShapeError
-from ..systems import ChainSystem
 from .base import TransverseFunction
-from .certify import (
-    certify,
-    control_gain,
-    matrix_scales,
-    scaled_singular_value,
-    smallest_singular_value,
-    transversality_matrix,
-)
-from .torus import default_points_per_axis, torus_grid, torus_minimum
+from .torus import default_points_per_axis, torus_minimum
 
 __all__ = [
     "ChainTransverseFunction",
-    "CoefficientSearch",
     "chain_transverse_function",
-    "search_coefficients",
     "stored_coefficients",
 ]
-
-MAX_STORED_N = 8
 
 
 def chain_weights(n: int) -> np.ndarray:
@@ -367,224 +352,6 @@ def _size(f: ChainTransverseFunction) -> float:
     return -res.value
 
 
-def _unit_scale(coefficients: np.ndarray, grid: np.ndarray, construction: str) -> float:
-    """The dilation lambda giving max over ``grid`` of |f| = 1, from one grid evaluation.
-
-    Dilating f by lambda is mu_l -> lambda mu_l (and nu_l -> lambda^(l-2) nu_l);
-    ``coefficients`` holds every coefficient of the construction.
-    """
-    n = coefficients.size // (2 if construction == "exponential" else 1) + 2
-    values, _ = CONSTRUCTIONS[construction](grid, tuple(coefficients))
-    r = chain_weights(n)
-    sq = values**2
-
-    def excess(log_lam):
-        return np.log(np.max(sq @ np.exp(2 * r * log_lam))) / 2
-
-    return float(np.exp(brentq(excess, -30.0, 30.0)))
-
-
-@dataclass(frozen=True)
-class CoefficientSearch:
-    """Result of :func:`search_coefficients`.
-
-    Attributes
-    ----------
-    n : int
-        Chain dimension.
-    mu : tuple of float
-        Coefficients mu_3..mu_n, scaled so that max |f| = 1 over the torus.
-    construction : str
-        ``"product"``, ``"paper"`` or ``"exponential"``.
-    min_singular_value : float
-        Smallest singular value of H over the torus (from :func:`certify`).
-    holds : bool
-        Whether :func:`certify` certifies the result.
-    size : float
-        max |f| over the torus after refinement (1 up to the grid's resolution).
-    seconds : float
-        Wall time of the search.
-    evaluations : int
-        Objective evaluations of the optimiser.
-    nu : tuple of float or None
-        ``"exponential"``: the cos amplitudes nu_3..nu_n (unit size).
-    control_gain : float or None
-        ``"exponential"``: the searched score, :func:`control_gain` of the result.
-    """
-
-    n: int
-    mu: tuple[float, ...]
-    construction: str
-    min_singular_value: float
-    holds: bool
-    size: float
-    seconds: float
-    evaluations: int
-    nu: tuple[float, ...] | None = None
-    control_gain: float | None = None
-
-
-def search_coefficients(
-    n: int, *, construction: str = "product", score: str | None = None,
-    grid_budget: int = 4_000, refine: int = 8, scan: int = 21, start=None,
-    maxiter: int | None = None,
-) -> CoefficientSearch:
-    """Search coefficients: for the product and the paper's recursion mu_3..mu_n
-    maximising the worst-case smallest singular value of H; for the exponential
-    construction (mu, nu) minimising :func:`control_gain`.
-
-    The score of a candidate is sigma_min(H) over the torus (coarse grid, then batched local
-    refinement) for the function scaled to unit size; the scale is fixed by that
-    normalisation, so the search runs over the n-3 ratios log(mu_l / mu_{l-1}). Most of that
-    space is not transverse (the score is 0 there), so the search follows the recursion of
-    Prop. 2: for l = 4..n it scans the new ratio with the earlier ones kept, then polishes
-    all ratios with Nelder-Mead on log(score). The result is certified on a fine grid.
-
-    Parameters
-    ----------
-    n : int
-        Chain dimension, 3 <= n.
-    construction : {"product", "paper", "exponential"}
-        See :class:`ChainTransverseFunction`. ``"exponential"`` is searched differently:
-        Nelder-Mead over log(mu, nu) from ``start``, minimising the :func:`control_gain`
-        of the unit-size function (score ``"gain"``, its only score).
-    score : {"raw", "equilibrated", "gain"}, optional
-        ``"raw"`` (default for product and paper): sigma_min of H itself (the criterion
-        above). ``"equilibrated"``: sigma_min of H with fixed row and column scales (what
-        :func:`certify` decides ``holds`` on), for dimensions where the raw value is too
-        small to certify (n = 8). ``"gain"``: see ``construction``.
-    grid_budget : int
-        Grid points of each score evaluation.
-    refine : int
-        Local refinements of each score evaluation (see :func:`torus_minimum`).
-    scan : int
-        Values of each new ratio tried, over log ratios in [0, 5].
-    start : (mu, nu), optional
-        ``"exponential"``: the starting amplitudes (default the stored product mu, with
-        nu_l = mu_l^(l-2)).
-    maxiter : int, optional
-        ``"exponential"``: Nelder-Mead iterations (default 400 per parameter).
-    """
-    n = _check_n(n)
-    if construction == "exponential":
-        if score not in (None, "gain"):
-            raise ParameterError(f"the exponential construction is searched for the "
-                                 f"control gain (score='gain'), not {score!r}")
-        return _search_exponential(n, start, grid_budget, refine, maxiter)
-    score = score or "raw"
-    if score not in ("raw", "equilibrated"):
-        raise ParameterError(f"score must be 'raw' or 'equilibrated', got {score!r}")
-    t0 = time.perf_counter()
-    evaluations = 0
-    system_by_n = {}
-
-    def normalised(log_ratios: np.ndarray) -> np.ndarray:
-        mu = np.exp(np.concatenate([[0.0], np.cumsum(log_ratios)]))
-        k = mu.size
-        grid = torus_grid(k, default_points_per_axis(k, 4 * grid_budget))
-        return mu * _unit_scale(mu, grid, construction)
-
-    def log_score(log_ratios: np.ndarray) -> float:
-        nonlocal evaluations
-        evaluations += 1
-        f = ChainTransverseFunction(normalised(log_ratios), 1.0, construction)
-        system = system_by_n.setdefault(f.n, ChainSystem(f.n))
-        scales = matrix_scales(transversality_matrix(system, f, torus_grid(f.n_angles, 6)))
-
-        def sigma_min(alpha):
-            H = transversality_matrix(system, f, alpha)
-            if score == "equilibrated":
-                return scaled_singular_value(H, scales)
-            return smallest_singular_value(H, scales)
-
-        # Refinement matters: on a coarse grid alone the optimiser learns to hide the
-        # near-singular points between grid nodes.
-        points = max(4, int(grid_budget ** (1 / f.n_angles)))
-        value = torus_minimum(sigma_min, f.n_angles, points_per_axis=points,
-                              refine=refine).value
-        return float(np.log(max(value, 1e-300)))
-
-    ratios = np.zeros(0)
-    for _ in range(4, n + 1):
-        trials = [np.append(ratios, r) for r in np.linspace(0.0, 5.0, scan)]
-        ratios = max(trials, key=log_score)
-        ratios = minimize(lambda r: -log_score(r), ratios, method="Nelder-Mead",
-                          options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 200 * ratios.size}).x
-    mu = normalised(ratios)
-    # The coarse grid can miss the peak of |f|: fix the scale on the refined size, so that
-    # eps <= 1 really bounds |f_eps| by eps.
-    log_lam = brentq(lambda s: np.log(ChainTransverseFunction(mu * np.exp(s), 1.0,
-                                                              construction).size),
-                     -0.5, 0.5, xtol=1e-10)
-    mu = mu * np.exp(log_lam)
-    cert = certify(ChainSystem(n), ChainTransverseFunction(mu, 1.0, construction))
-    return CoefficientSearch(n, tuple(float(m) for m in mu), construction,
-                             cert.min_singular_value, cert.holds,
-                             ChainTransverseFunction(mu, 1.0, construction).size,
-                             time.perf_counter() - t0,
-                             evaluations)
-
-
-def _search_exponential(n, start, grid_budget, refine, maxiter) -> CoefficientSearch:
-    """:func:`search_coefficients` for ``"exponential"``: Nelder-Mead on log(mu, nu).
-
-    The overall scale is one redundant direction (``unit`` removes it); it costs the
-    simplex one dimension, which is simpler than a chart of the ratios. Signs of the start
-    are dropped: flipping mu_l or nu_l is a_l -> -a_l or pi - a_l, a reparametrisation of
-    the torus, which does not change the gain.
-    """
-    t0 = time.perf_counter()
-    if start is None:
-        mu0 = np.asarray(stored_coefficients("product")[n]["mu"]) if n <= MAX_STORED_N else None
-        if mu0 is None:
-            raise DimensionError(f"no stored product coefficients to start from at n = {n}; "
-                                 "pass start=(mu, nu)")
-        start = (mu0, mu0 ** np.arange(1, n - 1))
-    mu0, nu0 = (_coefficient_array(v, name) for v, name in zip(start, ("mu", "nu"),
-                                                                  strict=True))
-    if mu0.size != n - 2 or nu0.size != n - 2:
-        raise ShapeError(f"start must be (mu, nu) with n-2 = {n - 2} entries each")
-    if not (np.all(mu0 != 0) and np.all(nu0 != 0)):
-        raise ParameterError("start amplitudes must be non-zero (a zero one is not "
-                             "transverse)")
-    system = ChainSystem(n)
-    k = n - 2
-    grid = torus_grid(k, default_points_per_axis(k, 4 * grid_budget))
-    points = max(4, int(grid_budget ** (1 / k)))
-    powers = np.arange(1, n - 1)
-    evaluations = 0
-
-    def unit(log_coefficients):
-        coefficients = np.exp(log_coefficients)
-        lam = _unit_scale(coefficients, grid, "exponential")
-        return ChainTransverseFunction(coefficients[:k] * lam, 1.0, "exponential",
-                                       nu=coefficients[k:] * lam**powers)
-
-    def log_gain(log_coefficients):
-        nonlocal evaluations
-        evaluations += 1
-        with np.errstate(all="ignore"):
-            try:
-                value = control_gain(system, unit(log_coefficients), points_per_axis=points,
-                                     refine=refine)
-            except (np.linalg.LinAlgError, ValueError):
-                return 1e3
-        return float(np.log(value)) if np.isfinite(value) else 1e3
-
-    x0 = np.log(np.concatenate([np.abs(mu0), np.abs(nu0)]))
-    result = minimize(log_gain, x0, method="Nelder-Mead",
-                      options={"maxiter": maxiter or 400 * x0.size, "xatol": 1e-4,
-                               "fatol": 1e-6, "adaptive": True})
-    f = unit(result.x)
-    # The grid can miss the peak of |f|: fix the scale on the refined size.
-    log_lam = brentq(lambda s: np.log(f.with_scale(np.exp(s)).size), -0.5, 0.5, xtol=1e-10)
-    f = f.with_scale(np.exp(log_lam))
-    cert = certify(system, f)
-    return CoefficientSearch(n, f.mu, "exponential", cert.min_singular_value, cert.holds,
-                             f.size, time.perf_counter() - t0, evaluations, nu=f.nu,
-                             control_gain=control_gain(system, f))
-
-
 @cache
 def _stored_tables() -> dict[str, dict[int, dict]]:
     text = resources.files("transverse").joinpath("data/chain_mu.json").read_text()
@@ -597,9 +364,10 @@ def stored_coefficients(construction: str | None = None) -> dict[int, dict]:
     """The coefficients shipped with the package, keyed by n.
 
     Each entry has ``mu``, ``construction``, ``min_singular_value``, ``size`` and
-    ``score`` (see :class:`CoefficientSearch`); ``"exponential"`` entries also have ``nu``
-    and ``effort`` (sup over the torus of |E H^+|, E selecting (u1, u2): the gain from the
-    right-hand side of (17) to the controls, for the unit-size function).
+    ``score`` (see :class:`~transverse.functions.search.CoefficientSearch`);
+    ``"exponential"`` entries also have ``nu`` and ``effort`` (sup over the torus of
+    |E H^+|, E selecting (u1, u2): the gain from the right-hand side of (17) to the
+    controls, for the unit-size function).
 
     Parameters
     ----------
@@ -625,7 +393,7 @@ def chain_transverse_function(
     ----------
     n : int
         Chain dimension, n >= 3. Coefficients are shipped for n <= 8; beyond, pass ``mu``
-        or run :func:`search_coefficients`.
+        or run :func:`~transverse.functions.search.search_coefficients`.
     eps : float
         Dilation, eps > 0. With the shipped coefficients max |f| = 1 at eps = 1, so for
         eps <= 1, |f_eps(alpha)| <= eps everywhere on the torus.
