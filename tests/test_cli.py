@@ -27,7 +27,7 @@ from transverse import cli
 
 CMD = [sys.executable, "-m", "transverse.cli"]
 OUTPUTS = {"trajectory.csv", "metrics.json", "tracking.png"}
-# Header of trajectory.csv before the alpha_* columns (design.md, "Files").
+# Header of trajectory.csv before the alpha_* columns (docs/formats.md).
 HEADERS = {
     "unicycle": ["t", "x", "y", "theta", "v", "omega"],
     "car": ["t", "x", "y", "theta", "steer", "v", "steer_rate"],

@@ -12,7 +12,8 @@ SEED = 12345
 
 
 def prop2_symbolic(mu):
-    """Prop. 2 written out with sympy from math.md section 2, independently of the code."""
+    """Prop. 2 written out with sympy from docs/mathematics.md section 2, independently of
+    the code."""
     n = len(mu) + 2
     a = sp.symbols(f"a3:{n + 1}")
     f = [mu[0] * sp.sin(a[0]), mu[0] * sp.cos(a[0]), mu[0] ** 2 * sp.sin(2 * a[0]) / 4]
@@ -40,7 +41,7 @@ def test_value_and_jacobian_match_proposition_2(mu):
 @pytest.mark.parametrize("mu", [0.3, 1.0, -2.5])
 @pytest.mark.parametrize("eps", [1.0, 0.2])
 def test_det_H_of_f3_is_eps2_mu2_over_2_everywhere(mu, eps):
-    # det H = mu^2/2 (math.md section 2); the dilation multiplies it by eps^(1+1+2-1-1).
+    # det H = mu^2/2 (docs/mathematics.md section 2); the dilation multiplies it by eps^(1+1+2-1-1).
     f = ChainTransverseFunction([mu], eps)
     alpha = np.linspace(0, 2 * np.pi, 721)[:, None]
     H = tv.transversality_matrix(tv.ChainSystem(3), f, alpha)

@@ -181,14 +181,17 @@ def test_tube_radius_is_the_fraction_of_precision_asked(kind, chart, precision):
 
 # --- every vehicle on every reference ---------------------------------------------------
 
-def rate_for(kind: str, precision: float) -> float:
-    """Control rates that keep the bound (see the issue note): the unicycle is content with
-    100 Hz; the car's steering moves at tens to hundreds of rad/s in a tight tube, so it
-    needs 1 kHz at precision 0.3 and 5 kHz at 0.1 (at 1 kHz it leaves the tube on
-    ``sideways`` and blows up on ``line``, ``zigzag``, ``tour``)."""
+def loop_for(kind: str, precision: float) -> tuple[float, bool]:
+    """Control rates (Hz, and whether the midpoint hold is used) that keep the bound: the
+    unicycle is content with 100 Hz; the car's steering moves at tens to hundreds of rad/s
+    in a tight tube, so it needs 1 kHz at precision 0.3, and at 0.1 either 5 kHz with the
+    plain hold or 2 kHz with the midpoint hold (second order in the period), which is
+    used here (measured: plain 1 kHz leaves the tube on ``sideways`` and blows up on
+    ``line``, ``zigzag``, ``tour``; plain 2 kHz leaves the model on ``tour``; midpoint 1 kHz
+    exceeds 0.1 by 0.3 % on one reference)."""
     if kind == "unicycle":
-        return 100.0
-    return 1000.0 if precision >= 0.2 else 5000.0
+        return 100.0, False
+    return (1000.0, False) if precision >= 0.2 else (2000.0, True)
 
 
 @pytest.mark.parametrize("precision", [0.1, 0.3])
@@ -198,8 +201,9 @@ def test_every_vehicle_tracks_every_reference_within_precision(kind, ref_name, p
     tracker = tv.Tracker.for_vehicle(kind, precision)
     ref = tv.Reference.builtin(ref_name)
     duration = 25.0 if ref.duration is None else ref.duration
+    rate, midpoint = loop_for(kind, precision)
     res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.1), duration,
-                      rate=rate_for(kind, precision))
+                      rate=rate, midpoint=midpoint)
     # K = -I: after 10 s the decaying error is e^-10 ~ 5e-5 of its start.
     after = res.t >= res.t[0] + 10.0
     assert res.errors.position[after].max() <= precision

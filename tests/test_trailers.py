@@ -1,7 +1,7 @@
 """Trains (a unicycle or a car pulling trailers): kinematics, the flat-output chart, tracking.
 
-The chart is derived symbolically (math.md section 7) and plugged into the same tracker as
-the other vehicles; nothing here is trailer-specific controller code.
+The chart is derived symbolically (docs/mathematics.md section 7) and plugged into the same
+tracker as the other vehicles; nothing here is trailer-specific controller code.
 """
 
 from __future__ import annotations

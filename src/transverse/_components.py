@@ -12,6 +12,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import sympy as sp
 
 
 def split(a: np.ndarray) -> tuple:
@@ -38,11 +39,15 @@ class Backend(NamedTuple):
 
     cos: object
     sin: object
+    tan: object
     arctan: object
     wrap: object
 
 
 #: numpy arrays (a batch, a grid, a time series)
-ARRAY = Backend(np.cos, np.sin, np.arctan, wrap_angle)
+ARRAY = Backend(np.cos, np.sin, np.tan, np.arctan, wrap_angle)
 #: Python floats (one robot)
-FLOAT = Backend(math.cos, math.sin, math.atan, wrap_angle)
+FLOAT = Backend(math.cos, math.sin, math.tan, math.atan, wrap_angle)
+#: sympy expressions: what a formula is traced with, to derive or compile it
+SYMBOLIC = Backend(sp.cos, sp.sin, sp.tan, sp.atan,
+                   lambda a: sp.Mod(a + sp.pi, 2 * sp.pi) - sp.pi)

@@ -1,4 +1,5 @@
-"""The ``transverse`` command line (design.md). Bad input: one line on stderr, exit 2."""
+"""The ``transverse`` command line (README; files in docs/formats.md). Bad input: one line on
+stderr, exit 2."""
 
 from __future__ import annotations
 
@@ -113,7 +114,7 @@ def _parser() -> argparse.ArgumentParser:
                     "against the raw obstacles. Writes trajectory.csv, metrics.json and "
                     "plan.png.")
     plan.add_argument("--map", required=True, metavar="MAP",
-                      help="map file: JSON (design.md) or ROS map_server YAML")
+                      help="map file: JSON (docs/formats.md) or ROS map_server YAML")
     plan.add_argument("--start", default=None, metavar="x,y,theta",
                       help="start pose (default: the map's suggested start)")
     plan.add_argument("--goal", default=None, metavar="x,y,theta",

@@ -106,7 +106,7 @@ def _baseline(class_name: str, needs_reference: bool = False) -> Callable:
 #: name -> (factory(reference, precision, vehicle) -> tracker, kind, one-line description)
 CONTROLLERS: dict[str, tuple[Callable, str, str]] = {
     "transverse-se2": (_transverse("se2"), "transverse",
-                       "SE(2) transverse function (math.md section 6), global"),
+                       "SE(2) transverse function (docs/mathematics.md section 6), global"),
     "transverse-local": (_transverse("local"), "transverse",
                          "Prop. 3 in the seed's local chart (section 5.1)"),
     "transverse-global": (_transverse("global"), "transverse",

@@ -174,7 +174,7 @@ class Result:
         return out
 
     def to_csv(self, path) -> None:
-        """Write ``trajectory.csv`` (design.md): one row per time (and robot)."""
+        """Write ``trajectory.csv`` (docs/formats.md): one row per time (and robot)."""
         veh = self.vehicle
         k = self.alpha.shape[-1]
         header = ["t", *veh.config_names, *veh.control_names, "track_x", "track_y",

@@ -1,6 +1,6 @@
 """Classical unicycle trackers, with the transverse trackers' interface, for comparison.
 
-See math.md section 8 and ``transverse compare``.
+See docs/mathematics.md section 8 and ``transverse compare``.
 """
 
 from .base import BaselineTracker, RobotFrameTracker, robot_frame_errors

@@ -2,7 +2,7 @@
 
 A baseline is a unicycle tracker built for a reference that moves like a unicycle: it sees
 the reference's forward speed v_r and turn rate omega_r, and its errors in the robot's frame
-(math.md section 8),
+(docs/mathematics.md section 8),
 
     (e_x, e_y) = R(-theta) (p_r - p),    e_theta = theta_r - theta.
 

@@ -14,7 +14,7 @@ class KanayamaTracker(RobotFrameTracker):
     """v = v_r cos e_theta + Kx e_x,  omega = omega_r + v_r (Ky e_y + Kth sin e_theta).
 
     Kanayama et al., "A stable tracking control method for an autonomous mobile robot",
-    ICRA 1990 (math.md section 8). Locally exponentially stable on a reference with
+    ICRA 1990 (docs/mathematics.md section 8). Locally exponentially stable on a reference with
     v_r > 0; with v_r = 0 the lateral and heading feedback vanish.
 
     Parameters

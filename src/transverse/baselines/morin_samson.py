@@ -20,7 +20,7 @@ class MorinSamsonTracker(RobotFrameTracker):
 
         (x~, y~) = R(-theta_r) (p - p_r),    theta~ = theta - theta_r,
 
-    the law is (math.md section 8)
+    the law is (docs/mathematics.md section 8)
 
         v = (v_r - k1 |v_r| (x~ + y~ tan theta~)) / cos theta~,
         omega = omega_r - (k2 v_r y~ + k3 |v_r| tan theta~) cos^2 theta~.
@@ -28,7 +28,7 @@ class MorinSamsonTracker(RobotFrameTracker):
     P. Morin, C. Samson, "Motion control of wheeled mobile robots", ch. 34 of the Springer
     Handbook of Robotics, B. Siciliano, O. Khatib (eds.), 2008, section 34.4 (trajectory
     tracking for a reference vehicle of the same kinematics). The handbook itself was not at
-    hand: the law is the one in math.md, and the sign conventions above are the ones for
+    hand: the law is the one in docs/mathematics.md, and the sign conventions above are the ones for
     which its Lyapunov argument closes, derived here (Notes) and checked by simulation in
     ``tests/test_baselines.py``.
 

@@ -18,8 +18,9 @@ class SamsonTracker(RobotFrameTracker):
 
     C. Canudas de Wit, H. Khennouf, C. Samson, O. J. Sordalen, "Nonlinear control design
     for mobile robots", in *Recent Trends in Mobile Robots*, Y. F. Zheng (ed.), World
-    Scientific, 1993, ch. 5, section on trajectory tracking (the law is Samson's; math.md
-    section 8; equation numbers not checked against the book, which we could not consult).
+    Scientific, 1993, ch. 5, section on trajectory tracking (the law is Samson's;
+    docs/mathematics.md section 8; equation numbers not checked against the book, which we
+    could not consult).
     It is also WPILib's "RAMSETE" controller.
 
     Linearised about zero error with constant (v_r, omega_r) the closed loop has the

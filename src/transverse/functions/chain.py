@@ -56,7 +56,7 @@ def _check_n(n) -> int:
 class ChainTransverseFunction(TransverseFunction):
     """f_eps of Proposition 2: a function T^{n-2} -> R^n transverse to the (2, n) chain.
 
-    Built by the recursion (math.md section 2, the seed's misprint in f^3 corrected)::
+    Built by the recursion (docs/mathematics.md section 2, the seed's misprint in f^3 corrected)::
 
         f^3 = (mu3 sin a3, mu3 cos a3, mu3^2 sin(2 a3) / 4)
         f^l = (f^{l-1} + (mu_l sin a_l, 0, ..., 0, mu_l^{l-2} cos a_l),
@@ -160,6 +160,15 @@ class ChainTransverseFunction(TransverseFunction):
     def _evaluate(self, alpha):
         value, jac = self._form(alpha, self.coefficients)
         return value * self._scale, jac * self._scale[:, None]
+
+    def value(self, alpha) -> np.ndarray:
+        """f_eps(alpha), shape (..., n): the closed form without its Jacobian (grids)."""
+        alpha = self._angles(alpha)
+        if self.construction == "paper":
+            return self._evaluate(alpha)[0]
+        flat = _closed_value_fn(self.n, self.construction)(*comp.split(alpha),
+                                                           *self.coefficients)
+        return comp.join(flat) * self._scale
 
     def components(self, alpha: tuple) -> tuple[list, list]:
         """Value and Jacobian on components: ``alpha`` is a tuple of n-2 angle components.
@@ -290,6 +299,14 @@ def _closed_form_fn(n: int, construction: str):
     f, a, m = _symbolic_form(n, construction)
     jac = f.jacobian(sp.Matrix(a))
     return sp.lambdify([*a, *m], [*f, *jac], modules="numpy", cse=True)
+
+
+@cache
+def _closed_value_fn(n: int, construction: str):
+    """The value part of :func:`_closed_form_fn`: ``fn(a_3..a_n, coefficients) -> [f_1..f_n]``
+    (the same expressions, lambdified without the Jacobian)."""
+    f, a, m = _symbolic_form(n, construction)
+    return sp.lambdify([*a, *m], list(f), modules="numpy", cse=True)
 
 
 @cache

@@ -1,4 +1,4 @@
-"""The SE(2) transverse function for the unicycle (docs/math.md section 6, beyond the seed).
+"""The SE(2) transverse function for the unicycle (docs/mathematics.md section 6, beyond the seed).
 
 On the group SE(2), with the unicycle's left-invariant fields X1 = (cos theta, sin theta, 0)
 and X2 = (0, 0, 1),
@@ -33,7 +33,7 @@ def se2_components(alpha, a, b, xp: Backend = ARRAY) -> tuple:
 
 def se2_time_derivative(alpha, a, b, rate_a, rate_b, xp: Backend = ARRAY) -> tuple:
     """(df_x/dt, df_y/dt, df_theta/dt) at fixed alpha when the dilations move with the
-    logarithmic rates a'/a = ``rate_a`` and b'/b = ``rate_b`` (docs/math.md section 14)."""
+    logarithmic rates a'/a = ``rate_a`` and b'/b = ``rate_b`` (docs/mathematics.md section 14)."""
     sa, ca = xp.sin(alpha), xp.cos(alpha)
     return (a * rate_a * sa, a * b * (rate_a + rate_b) * sa * ca / 2,
             b * rate_b * ca / (1 + b * b * ca * ca))
@@ -52,7 +52,8 @@ class SE2TransverseFunction(TransverseFunction):
     -----
     H(alpha) = [X1(f), X2(f), -df/dalpha] has det H = w2(alpha), the second component of
     w = f^-1 df/dalpha (:meth:`twist`), equal to -eps^2 eta / (2 sqrt(1 + eps^2 eta^2
-    cos^2 alpha)) < 0 (math.md section 6): transversality holds everywhere, analytically.
+    cos^2 alpha)) < 0 (docs/mathematics.md section 6): transversality holds everywhere,
+    analytically.
     """
 
     n = 3

@@ -1,5 +1,5 @@
 """The tube in time: a transverse function's two dilations as functions of t, and the
-sizing that turns a precision into them (docs/math.md sections 13 and 14).
+sizing that turns a precision into them (docs/mathematics.md sections 13 and 14).
 
 Both function families the trackers use have two dilations (a, b):
 
@@ -36,6 +36,7 @@ __all__ = [
     "chain_tube_bounds",
     "dilation_exponents",
     "dilation_scale",
+    "is_fixed",
     "position_radius",
     "se2_radius",
 ]
@@ -81,6 +82,12 @@ def dilation_scale(a, b, exponents) -> list:
     broadcast, or sympy symbols (``exponents`` = (p, q) as integers)."""
     p, q = exponents
     return [a**pk * b**qk for pk, qk in zip(p, q, strict=True)]
+
+
+def is_fixed(rate_a, rate_b) -> bool:
+    """Whether the rates of :meth:`Tube.size` are exactly zero numbers: a fixed tube, whose
+    df/dt terms a law may skip (arrays or symbols are a moving tube)."""
+    return type(rate_a) is float and type(rate_b) is float and rate_a == rate_b == 0.0
 
 
 class Tube:

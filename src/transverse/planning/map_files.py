@@ -1,7 +1,7 @@
-"""Map files: the JSON format of ``design.md`` and ROS ``map_server`` occupancy grids.
+"""Map files: the JSON format of docs/formats.md and ROS ``map_server`` occupancy grids.
 
 The readers behind :meth:`Map.from_json <transverse.planning.Map.from_json>` and
-:meth:`Map.from_ros <transverse.planning.Map.from_ros>` (``design.md``, "Files"):
+:meth:`Map.from_ros <transverse.planning.Map.from_ros>` (docs/formats.md):
 
 - JSON: ``{"bounds": [xmin, ymin, xmax, ymax], "obstacles": [{"polygon": [[x, y], ...]},
   {"circle": [x, y, r]}]}``; optional ``"start"`` and ``"goal"`` poses ``[x, y, theta]``
@@ -51,7 +51,7 @@ _YAW_TOL = 1e-12
 
 
 def read_json(path: str | os.PathLike, *, cls: type[Map] = Map) -> Map:
-    """Read a map in the JSON format of ``design.md``.
+    """Read a map in the JSON format of docs/formats.md.
 
     ``{"bounds": [xmin, ymin, xmax, ymax], "obstacles": [{"polygon": [[x, y], ...]},
     {"circle": [x, y, r]}, ...]}``. A polygon's last point may repeat its first. Optional

@@ -5,7 +5,7 @@ axis-aligned bounds ``(xmin, ymin, xmax, ymax)`` (walls: everything outside them
 and obstacles as shapely geometries. Their union is kept as one *prepared* geometry, so that
 point queries over large batches (:meth:`Map.is_free`) cost one GEOS call per point.
 
-The two file formats (``design.md``, "Files"), JSON (:meth:`Map.from_json`) and ROS
+The two file formats (docs/formats.md), JSON (:meth:`Map.from_json`) and ROS
 ``map_server`` YAML + PGM/PNG (:meth:`Map.from_ros`), are read by :mod:`.map_files`.
 
 Circles are stored as 64-gons drawn *around* the circle (their edges touch it), not inside
@@ -150,7 +150,7 @@ class Map:
 
     @classmethod
     def from_json(cls, path: str | os.PathLike) -> Map:
-        """Read a map in the JSON format of ``design.md`` (:func:`.map_files.read_json`).
+        """Read a map in the JSON format of docs/formats.md (:func:`.map_files.read_json`).
 
         Parameters
         ----------

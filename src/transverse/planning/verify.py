@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .._components import split
 from ..errors import ParameterError
 
 __all__ = ["Verification", "footprint_clearance", "verify_motion"]
@@ -41,19 +40,11 @@ def _corner_travel(vehicle, t0, t1, q0, q1, controls, substeps):
     """Largest corner travel over each interval [t0, t1] (k,), the controls held: RK4 of
     the vehicle's own kinematics in ``substeps`` steps, all intervals at once."""
     h = (t1 - t0) / substeps
-    w = split(controls)
     x = q0
-    f = vehicle._rhs
     corners = np.stack(vehicle.outlines(x), axis=1)
     travel = np.zeros(len(t0))
     for i in range(substeps):  # a few sub-steps, each over every interval at once
-        xc = split(x)
-        k1 = f(xc, w)
-        k2 = f(tuple(a + h / 2 * b for a, b in zip(xc, k1, strict=True)), w)
-        k3 = f(tuple(a + h / 2 * b for a, b in zip(xc, k2, strict=True)), w)
-        k4 = f(tuple(a + h * b for a, b in zip(xc, k3, strict=True)), w)
-        nxt = x + h[:, None] / 6 * (np.stack(k1, -1) + 2 * np.stack(k2, -1)
-                                    + 2 * np.stack(k3, -1) + np.stack(k4, -1))
+        nxt = vehicle.advance(x, controls, h, 1)
         if i == substeps - 1:
             nxt = q1  # the recorded end (RK4 of the run itself)
         after = np.stack(vehicle.outlines(nxt), axis=1)

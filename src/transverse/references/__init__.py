@@ -2,7 +2,7 @@
 
 A reference is a point P_r = (x, y) with a heading theta whose velocities (x', y', theta')
 are **independent**: it need not be admissible for any vehicle, so it may slide sideways,
-turn on the spot or stand still (``notes/math.md``, reference frame B_r). Every evaluation
+turn on the spot or stand still (docs/mathematics.md, reference frame B_r). Every evaluation
 broadcasts over times of any shape.
 
 Sources of references:
@@ -10,7 +10,7 @@ Sources of references:
 - built-ins with analytic poses and exact analytic velocities (:meth:`Reference.builtin`);
 - a body-frame twist profile, integrated once (:meth:`Reference.from_body_twist`), of which
   the built-in ``tour`` is one instance;
-- a CSV file in the format of ``design.md`` (:meth:`Reference.from_csv`).
+- a CSV file in the format of docs/formats.md (:meth:`Reference.from_csv`).
 """
 
 from .builtin import BUILTIN_REFERENCES

@@ -217,7 +217,7 @@ class Reference:
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike) -> Reference:
-        """Read a reference from a CSV file (format in ``design.md``).
+        """Read a reference from a CSV file (format in docs/formats.md).
 
         The header is ``t,x,y,theta`` with optionally all of ``vx,vy,omega`` (world-frame
         velocity of the reference point and heading rate); SI units, radians, ``t``

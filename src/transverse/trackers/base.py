@@ -8,7 +8,7 @@ twist, and gives the vehicle's controls w and the rate of its angles. :meth:`Tra
 (checked) and :meth:`Tracker.sample` (unchecked, what :func:`~transverse.simulate` and the
 physics loop call) hold both until the next sample: the angles advance with the held rate,
 which is exact for a held rate, and with ``hold`` the controls are those of the hold's
-midpoint (docs/math.md section 17).
+midpoint (docs/mathematics.md section 17).
 """
 
 from __future__ import annotations

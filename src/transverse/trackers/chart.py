@@ -2,7 +2,7 @@
 
 A chart puts the tracking error in (2, n) chain form; g0 is the chart's image of the
 reference's motion, and u = N w maps the vehicle's controls to the chain's
-(docs/math.md sections 4, 5 and 7). The law is :func:`chart_controls`, on components: it
+(docs/mathematics.md sections 4, 5 and 7). The law is :func:`chart_controls`, on components: it
 runs a batch on arrays, and, traced once on sympy symbols, gives the compiled one-robot
 path (:mod:`.kernels`).
 """
@@ -25,6 +25,7 @@ from ..functions.tube import (
     chain_tube_bounds,
     dilation_exponents,
     dilation_scale,
+    is_fixed,
 )
 from ..vehicles import Vehicle
 from ..vehicles.chart import Chart
@@ -63,7 +64,9 @@ def chart_controls(law: ChainLaw, x, N, g0, value, jac, size, exponents) -> list
     scale = dilation_scale(a, b, exponents)
     f = [v * s for v, s in zip(value, scale, strict=True)]
     df = [[d * s for d in row] for row, s in zip(jac, scale, strict=True)]
-    f_dot = [v * (pk * rate_a + qk * rate_b) for v, pk, qk in zip(f, p, q, strict=True)]
+    f_dot = None  # a fixed tube: no df/dt term
+    if not is_fixed(rate_a, rate_b):
+        f_dot = [v * (pk * rate_a + qk * rate_b) for v, pk, qk in zip(f, p, q, strict=True)]
     u1, u2, *alpha_dot = law.components_for(f, df, x, g0, f_dot)
     n11, n12, n21, n22 = N
     det = n11 * n22 - n12 * n21
@@ -113,7 +116,7 @@ class ChartTracker(TransverseTracker):
         See :func:`~transverse.trackers.factory.tracker_for_vehicle`. The function is
         Prop. 2's with both chain dilations (eps, eta) chosen so that the tube's position
         radius is ``tube_fraction * precision`` and it is as wide as the angle bounds allow
-        (docs/math.md section 13).
+        (docs/mathematics.md section 13).
     """
 
     def __init__(self, vehicle: Vehicle, chart: Chart, precision: float, *, gain: float = 1.0,

@@ -3,7 +3,7 @@
 A control step for one robot is dominated by Python's cost per operation on numpy scalars.
 Each law is written once, on components (``ChainLaw.components_for`` in a chart, the SE(2)
 law of :mod:`.se2`), and runs a batch on arrays. To make the one-robot path, the same code
-runs once on sympy symbols (:data:`SYMBOLIC`), and the expression it builds is compiled,
+runs once on sympy symbols (``_components.SYMBOLIC``), and the expression it builds is compiled,
 common subexpressions shared, into a single function of Python floats (sympy's
 ``lambdify`` with the ``math`` module). The fast path is the law itself, not a copy of it;
 ``tests/test_kernels.py`` checks the two against each other at random states.
@@ -15,13 +15,9 @@ from collections.abc import Callable, Sequence
 
 import sympy as sp
 
-from .._components import Backend
 from .._program import Program
 
-__all__ = ["SYMBOLIC", "compile_floats", "exact"]
-
-#: sympy expressions: the backend a law is traced with
-SYMBOLIC = Backend(sp.cos, sp.sin, sp.atan, lambda a: sp.Mod(a + sp.pi, 2 * sp.pi) - sp.pi)
+__all__ = ["compile_floats", "exact"]
 
 
 def exact(exprs: Sequence) -> list:

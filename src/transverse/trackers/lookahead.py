@@ -6,7 +6,7 @@ differ in what follows. The angles of the closed loop move on the torus towards 
 state of the reference's motion (a car driving forward settles behind the reference point,
 as a trailer would), and from some starts they first travel far and fast: a car's kinematic
 tracker can ask for 10 times the steering rate it needs from another start of the same
-initial error (docs/math.md section 17).
+initial error (docs/mathematics.md section 17).
 """
 
 from __future__ import annotations

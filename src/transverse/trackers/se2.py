@@ -1,11 +1,11 @@
-"""The unicycle tracker on the group SE(2) (docs/math.md section 6): global, no pi/2 limit.
+"""The unicycle tracker on the group SE(2) (docs/mathematics.md section 6): global, no pi/2 limit.
 
 With g~ = g_r^-1 g the pose of the robot in the reference frame and z = g~ f(alpha)^-1,
 
     A(alpha) (v, omega, alpha_dot) = Ad_{g~^-1}(xi_r + lambda(z)) + f^-1 df/dt
 
 gives z_p' = -k1 z_p and z_theta' = -k2 z_theta exactly, for any reference twist xi_r and
-any motion of the tube (df/dt at fixed alpha, docs/math.md section 14). The law is
+any motion of the tube (df/dt at fixed alpha, docs/mathematics.md section 14). The law is
 :func:`se2_controls`, on components: arrays for a batch, and, traced once on sympy symbols,
 the compiled one-robot path.
 """
@@ -21,9 +21,9 @@ import sympy as sp
 from .. import _components as comp
 from .._validate import positive
 from ..functions.se2 import SE2TransverseFunction, se2_components, se2_time_derivative
-from ..functions.tube import Tube, TubeBounds, se2_radius
+from ..functions.tube import Tube, TubeBounds, is_fixed, se2_radius
 from ..vehicles import Vehicle
-from .kernels import SYMBOLIC, compile_floats
+from .kernels import compile_floats
 from .transverse import TransverseTracker, angle_bound, check_fraction
 
 __all__ = ["SE2Tracker", "se2_controls", "se2_error"]
@@ -72,10 +72,11 @@ def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY) -
     ux, uy = ux - om * py, uy + om * px
     cp, sp_ = xp.cos(pth), xp.sin(pth)
     r1, r2 = cp * ux + sp_ * uy, cp * uy - sp_ * ux
-    # + f^-1 df/dt = (R(-f_theta) (f_x, f_y)_t, f_theta_t): the tube's own motion
-    tx, ty, tth = se2_time_derivative(alpha, a, b, rate_a, rate_b, xp)
     cf, sf = xp.cos(fth), xp.sin(fth)
-    r1, r2, om = r1 + cf * tx + sf * ty, r2 + cf * ty - sf * tx, om + tth
+    if not is_fixed(rate_a, rate_b):
+        # + f^-1 df/dt = (R(-f_theta) (f_x, f_y)_t, f_theta_t): the tube's own motion
+        tx, ty, tth = se2_time_derivative(alpha, a, b, rate_a, rate_b, xp)
+        r1, r2, om = r1 + cf * tx + sf * ty, r2 + cf * ty - sf * tx, om + tth
     # A(alpha) = [[1, 0, -w1], [0, 0, -w2], [0, 1, -w3]], w = f^-1 df/dalpha
     w1, w2 = cf * dfx + sf * dfy, cf * dfy - sf * dfx
     alpha_dot = -r2 / w2
@@ -96,14 +97,14 @@ def se2_kernel(vehicle: Vehicle, gain: float) -> Callable:
         twist = sp.symbols("xi_a xi_b xi_omega", real=True)
         alpha = sp.Symbol("alpha", real=True)
         size = sp.symbols("tube_a tube_b tube_rate_a tube_rate_b", real=True)
-        rel = vehicle.relative_components(q, pose, SYMBOLIC)
-        outputs = se2_controls(rel, alpha, twist, size, gain, SYMBOLIC)
+        rel = vehicle.relative_components(q, pose, comp.SYMBOLIC)
+        outputs = se2_controls(rel, alpha, twist, size, gain, comp.SYMBOLIC)
         _KERNELS[key] = compile_floats([*q, *pose, *twist, alpha, *size], outputs)
     return _KERNELS[key]
 
 
 class SE2Tracker(TransverseTracker):
-    """The unicycle tracker on SE(2) (docs/math.md section 6): global, no pi/2 limit.
+    """The unicycle tracker on SE(2) (docs/mathematics.md section 6): global, no pi/2 limit.
 
     Parameters
     ----------
@@ -184,7 +185,7 @@ class SE2Tracker(TransverseTracker):
         return zx**2 + zy**2 + zth**2
 
     def describe(self):
-        return {"controller": "transverse", "law": "SE(2) (docs/math.md section 6)",
+        return {"controller": "transverse", "law": "SE(2) (docs/mathematics.md section 6)",
                 "chart": "se2", "eps": self.eps, "eta": self.eta, "k1": self.gain,
                 "k2": self.gain, "tube_radius": self.tube.position_radius,
                 "tube_heading_bound": self.tube.heading_bound,

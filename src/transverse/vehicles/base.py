@@ -29,8 +29,8 @@ __all__ = ["Vehicle"]
 class Vehicle(ABC):
     """The interface of the world-frame vehicle models.
 
-    Subclasses set the class attributes and implement :meth:`_rhs` (component form),
-    :meth:`symbolic_B`, :meth:`constraint_residual`, :meth:`outlines` and :meth:`chart`.
+    Subclasses set the class attributes and implement :meth:`_rhs` (component form, the
+    kinematics), :meth:`constraint_residual`, :meth:`outlines` and :meth:`chart`.
 
     Attributes
     ----------
@@ -83,9 +83,11 @@ class Vehicle(ABC):
         """Sympy symbols of the configuration, named as ``config_names``."""
         return sp.symbols(self.config_names, real=True)
 
-    @abstractmethod
     def symbolic_B(self) -> sp.Matrix:
-        """B(q) of q' = B(q) w as a (dim x n_controls) sympy matrix in :meth:`symbols`."""
+        """B(q) of q' = B(q) w as a (dim x n_controls) sympy matrix in :meth:`symbols`:
+        the Jacobian in w of :meth:`_rhs` traced on symbols (one formula for both)."""
+        w = sp.symbols(f"w_0:{self.n_controls}", real=True)
+        return sp.Matrix(self._rhs(self.symbols(), w, comp.SYMBOLIC)).jacobian(w)
 
     def B(self, q) -> np.ndarray:
         """B(q), shape (..., dim, n_controls)."""
@@ -96,25 +98,31 @@ class Vehicle(ABC):
 
     def rhs(self, q: np.ndarray, w: np.ndarray) -> np.ndarray:
         """q' = B(q) w, shape (..., dim); q (..., dim), w (..., n_controls), not checked."""
+        if q.ndim == 1 and w.ndim == 1:  # one robot: on plain floats
+            return np.array(self._rhs(q.tolist(), w.tolist(), comp.FLOAT))
         return comp.join(self._rhs(comp.split(q), comp.split(w)))
 
     @abstractmethod
-    def _rhs(self, q: tuple, w: tuple) -> tuple:
-        """q' = B(q) w on components (numpy scalars or arrays)."""
+    def _rhs(self, q: Sequence, w: Sequence, xp: comp.Backend = comp.ARRAY) -> tuple:
+        """q' = B(q) w on components: arrays, floats (``xp=FLOAT``) or sympy symbols
+        (``xp=SYMBOLIC``, from which :meth:`symbolic_B` is derived). Linear in w."""
 
     def advance(self, q: np.ndarray, w: np.ndarray, h: float, substeps: int = 1) -> np.ndarray:
         """q after ``substeps`` RK4 steps of length h with the controls w held, (..., dim).
 
-        On components, so one robot runs on numpy scalars. Not checked; w is used as
+        On components, so one robot runs on plain floats. Not checked; w is used as
         given (saturate it first for the plant's view).
         """
-        qc, wc = comp.split(q), comp.split(w)
+        if q.ndim == 1 and w.ndim == 1:
+            qc, wc, xp = tuple(q.tolist()), tuple(w.tolist()), comp.FLOAT
+        else:
+            qc, wc, xp = comp.split(q), comp.split(w), comp.ARRAY
         f = self._rhs
         for _ in range(substeps):
-            k1 = f(qc, wc)
-            k2 = f(tuple(a + h / 2 * b for a, b in zip(qc, k1, strict=True)), wc)
-            k3 = f(tuple(a + h / 2 * b for a, b in zip(qc, k2, strict=True)), wc)
-            k4 = f(tuple(a + h * b for a, b in zip(qc, k3, strict=True)), wc)
+            k1 = f(qc, wc, xp)
+            k2 = f(tuple(a + h / 2 * b for a, b in zip(qc, k1, strict=True)), wc, xp)
+            k3 = f(tuple(a + h / 2 * b for a, b in zip(qc, k2, strict=True)), wc, xp)
+            k4 = f(tuple(a + h * b for a, b in zip(qc, k3, strict=True)), wc, xp)
             qc = tuple(a + h / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
                        for a, b1, b2, b3, b4 in zip(qc, k1, k2, k3, k4, strict=True))
         return comp.join(qc)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from .. import _components as comp
 from .._validate import positive
 from ..errors import ParameterError
 from .base import Vehicle, check_angles_below, rectangle
@@ -48,15 +49,10 @@ class Car(Vehicle):
         self.wheelbase = positive(wheelbase, "wheelbase")
         self.width = positive(width, "width")
 
-    def symbolic_B(self) -> sp.Matrix:
-        _, _, th, phi = self.symbols()
-        return sp.Matrix([[sp.cos(th), 0], [sp.sin(th), 0],
-                          [sp.tan(phi) / self.wheelbase, 0], [0, 1]])
-
-    def _rhs(self, q, w):
+    def _rhs(self, q, w, xp=comp.ARRAY):
         _, _, th, phi = q
         v, phi_dot = w
-        return v * np.cos(th), v * np.sin(th), v * np.tan(phi) / self.wheelbase, phi_dot
+        return v * xp.cos(th), v * xp.sin(th), v * xp.tan(phi) / self.wheelbase, phi_dot
 
     def constraint_residual(self, t, q):
         """Lateral velocity of the rear axle and theta' - v tan(steer) / L, (T-1, ..., 2)."""
@@ -89,7 +85,7 @@ class Car(Vehicle):
         return {**super().describe(), "wheelbase": self.wheelbase, "width": self.width}
 
     def chart(self, name: str = "local") -> Chart:
-        """The chart of section 5.2 (math.md section 5), a (2, 4) chain:
+        """The chart of section 5.2 (docs/mathematics.md section 5), a (2, 4) chain:
         x = (x, tan(steer) / (L cos^3 theta), tan theta, y) in the reference frame."""
         if name != "local":
             raise ParameterError(f"unknown car chart {name!r}; the car has the local chart")

@@ -1,4 +1,4 @@
-"""A unicycle or a car pulling N trailers, hitched on the axle (math.md section 7).
+"""A unicycle or a car pulling N trailers, hitched on the axle (docs/mathematics.md section 7).
 
 Trailer i is hitched at the axle midpoint of body i-1 with hitch length d_i; its heading
 obeys theta_i' = (v_{i-1} / d_i) sin(beta_i), beta_i = theta_{i-1} - theta_i, and its axle
@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 import sympy as sp
 
+from .. import _components as comp
 from .._program import Program
 from .._validate import positive
 from ..errors import DomainError, ParameterError
@@ -59,15 +60,14 @@ class _Train(Vehicle):
         """theta_0 (tractor), theta_1..theta_N from components or arrays."""
         return [q[2], *(q[self._first_trailer + i] for i in range(self.n_trailers))]
 
-    def _trailer_rates(self, q, v0, lib=np):
-        """theta_1'..theta_N' for tractor speed v0, on components (``lib`` = numpy) or
-        sympy symbols (``lib`` = sympy)."""
+    def _trailer_rates(self, q, v0, xp=comp.ARRAY):
+        """theta_1'..theta_N' for tractor speed v0, on components of the backend ``xp``."""
         th = self._headings(q)
         rates, v = [], v0
         for i, d in enumerate(self.hitches):
             beta = th[i] - th[i + 1]
-            rates.append(v * lib.sin(beta) / d)
-            v = v * lib.cos(beta)
+            rates.append(v * xp.sin(beta) / d)
+            v = v * xp.cos(beta)
         return rates
 
     def axles(self, q: np.ndarray) -> list[np.ndarray]:
@@ -177,15 +177,9 @@ class UnicycleTrailers(_Train):
         self.width = positive(width, "width")
         self.length = positive(length, "length")
 
-    def symbolic_B(self):
-        q = self.symbols()
-        col1 = [sp.cos(q[2]), sp.sin(q[2]), 0, *self._trailer_rates(q, 1, sp)]
-        col2 = [0, 0, 1, *[0] * self.n_trailers]
-        return sp.Matrix([col1, col2]).T
-
-    def _rhs(self, q, w):
+    def _rhs(self, q, w, xp=comp.ARRAY):
         v, om = w
-        return (v * np.cos(q[2]), v * np.sin(q[2]), om, *self._trailer_rates(q, v))
+        return (v * xp.cos(q[2]), v * xp.sin(q[2]), om, *self._trailer_rates(q, v, xp))
 
     def outlines(self, q):
         q = np.asarray(q, dtype=float)
@@ -224,17 +218,10 @@ class CarTrailers(_Train):
         super().__init__({"v": max_speed, "steer_rate": max_steer_rate})
         self.width = positive(width, "width")
 
-    def symbolic_B(self):
-        q = self.symbols()
-        col1 = [sp.cos(q[2]), sp.sin(q[2]), sp.tan(q[3]) / self.wheelbase, 0,
-                *self._trailer_rates(q, 1, sp)]
-        col2 = [0, 0, 0, 1, *[0] * self.n_trailers]
-        return sp.Matrix([col1, col2]).T
-
-    def _rhs(self, q, w):
+    def _rhs(self, q, w, xp=comp.ARRAY):
         v, phi_dot = w
-        return (v * np.cos(q[2]), v * np.sin(q[2]), v * np.tan(q[3]) / self.wheelbase, phi_dot,
-                *self._trailer_rates(q, v))
+        return (v * xp.cos(q[2]), v * xp.sin(q[2]), v * xp.tan(q[3]) / self.wheelbase,
+                phi_dot, *self._trailer_rates(q, v, xp))
 
     def outlines(self, q):
         q = np.asarray(q, dtype=float)
@@ -258,7 +245,7 @@ class CarTrailers(_Train):
 
 
 def flat_output_chart(train: _Train) -> Chart:
-    """The chart z_1 = x_N, z_n = y_N, z_k = L_X^{n-k} y_N of math.md section 7.
+    """The chart z_1 = x_N, z_n = y_N, z_k = L_X^{n-k} y_N of docs/mathematics.md section 7.
 
     Written in the relative configuration (the train seen from the reference frame), so the
     generic chart mechanism derives g0 and the input map. z_{n-1} = tan(theta_N - theta_r)

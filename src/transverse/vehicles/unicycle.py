@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from .. import _components as comp
 from .._validate import positive
 from ..errors import ParameterError
 from .base import Vehicle, rectangle
@@ -37,14 +38,10 @@ class Unicycle(Vehicle):
         self.width = positive(width, "width")
         self.length = positive(length, "length")
 
-    def symbolic_B(self) -> sp.Matrix:
-        _, _, th = self.symbols()
-        return sp.Matrix([[sp.cos(th), 0], [sp.sin(th), 0], [0, 1]])
-
-    def _rhs(self, q, w):
+    def _rhs(self, q, w, xp=comp.ARRAY):
         _, _, th = q
         v, om = w
-        return v * np.cos(th), v * np.sin(th), om
+        return v * xp.cos(th), v * xp.sin(th), om
 
     def constraint_residual(self, t, q):
         """Lateral velocity -x' sin theta + y' cos theta of the axle midpoint, (T-1, ..., 1)."""
@@ -65,7 +62,7 @@ class Unicycle(Vehicle):
         return {**super().describe(), "width": self.width, "length": self.length}
 
     def chart(self, name: str = "local") -> Chart:
-        """The local or global chart of section 5.1 (math.md section 4).
+        """The local or global chart of section 5.1 (docs/mathematics.md section 4).
 
         ``"local"``: x = (x, tan theta, y) in the reference frame, valid while the heading
         error is below pi/2. ``"global"``: x = (-theta, xb, yb) with (xb, yb) the reference
