@@ -30,15 +30,14 @@ from shapely import affinity
 from shapely.geometry.base import BaseGeometry
 
 from ..errors import InputFileError
-from .maps import (
-    _CIRCUMSCRIBE,
-    _SUGGESTED_KEYS,
+from .map_values import (
+    CIRCUMSCRIBE,
     QUAD_SEGS,
-    Map,
-    _check_bounds,
-    _check_pose,
-    _number,
-    _numbers,
+    SUGGESTED_KEYS,
+    check_bounds,
+    check_pose,
+    number,
+    numbers,
 )
 
 __all__ = ["read_json", "read_ros"]
@@ -50,7 +49,7 @@ _ROS_MODES = ("trinary", "scale", "raw")
 _YAW_TOL = 1e-12
 
 
-def read_json(path: str | os.PathLike, *, cls: type[Map] = Map) -> Map:
+def read_json(path: str | os.PathLike) -> dict:
     """Read a map in the JSON format of docs/formats.md.
 
     ``{"bounds": [xmin, ymin, xmax, ymax], "obstacles": [{"polygon": [[x, y], ...]},
@@ -62,13 +61,12 @@ def read_json(path: str | os.PathLike, *, cls: type[Map] = Map) -> Map:
     ----------
     path : str or path-like
         The JSON file.
-    cls : type, optional
-        :class:`Map` or a subclass, built from what the file holds.
 
     Returns
     -------
-    Map
-        Named after the file's stem.
+    dict
+        The :class:`~transverse.planning.Map`'s arguments (``bounds``, ``obstacles``,
+        ``name``: the file's stem, ``suggested``, ``description``, ``source``).
 
     Raises
     ------
@@ -95,21 +93,21 @@ def read_json(path: str | os.PathLike, *, cls: type[Map] = Map) -> Map:
     for key in ("bounds", "obstacles"):
         if key not in data:
             fail(f"missing key {key!r}")
-    bounds = _check_bounds(data["bounds"], fail)
+    bounds = check_bounds(data["bounds"], fail)
     if not isinstance(data["obstacles"], list):
         fail(f"'obstacles' must be a list, got {_kind(data['obstacles'])}")
     obstacles = [_json_obstacle(item, f"obstacles[{i}]", fail)
                  for i, item in enumerate(data["obstacles"])]
-    suggested = {key: _check_pose(data[key], key, fail)
-                 for key in _SUGGESTED_KEYS if key in data}
+    suggested = {key: check_pose(data[key], key, fail)
+                 for key in SUGGESTED_KEYS if key in data}
     description = data.get("description")
-    return cls(bounds, obstacles, name=path.stem, suggested=suggested,
-               description=description if isinstance(description, str) else None,
-               source=path)
+    return {"bounds": bounds, "obstacles": obstacles, "name": path.stem,
+            "suggested": suggested,
+            "description": description if isinstance(description, str) else None,
+            "source": path}
 
 
-def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True,
-             cls: type[Map] = Map) -> Map:
+def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True) -> dict:
     """Read a ROS ``map_server`` map: a YAML file and the occupancy image it names.
 
     The YAML needs ``image`` (a path relative to the YAML's folder, or absolute),
@@ -143,13 +141,12 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True,
         The YAML file.
     unknown_is_obstacle : bool, optional
         Whether cells between the thresholds are obstacles (default) or free.
-    cls : type, optional
-        :class:`Map` or a subclass, built from what the files hold.
 
     Returns
     -------
-    Map
-        Named after the YAML's stem, with :attr:`Map.resolution` set.
+    dict
+        The :class:`~transverse.planning.Map`'s arguments, named after the YAML's stem,
+        with ``resolution``.
 
     Raises
     ------
@@ -182,18 +179,18 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True,
     image = data["image"]
     if not isinstance(image, str) or not image.strip():
         fail(f"'image' must be a file name, got {image!r}")
-    resolution = _number(data["resolution"], "resolution", fail, strings=True)
+    resolution = number(data["resolution"], "resolution", fail, strings=True)
     if resolution <= 0:
         fail(f"resolution must be > 0 metres per cell, got {data['resolution']!r}")
     origin = data["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
         fail(f"origin must be [x, y, yaw], got {origin!r}")
-    ox, oy, yaw = (_number(v, "origin", fail, strings=True) for v in origin)
+    ox, oy, yaw = (number(v, "origin", fail, strings=True) for v in origin)
     negate = data["negate"]
     if negate not in (0, 1) or isinstance(negate, float):
         fail(f"negate must be 0 or 1, got {negate!r}")
-    occupied = _number(data["occupied_thresh"], "occupied_thresh", fail, strings=True)
-    free = _number(data["free_thresh"], "free_thresh", fail, strings=True)
+    occupied = number(data["occupied_thresh"], "occupied_thresh", fail, strings=True)
+    free = number(data["free_thresh"], "free_thresh", fail, strings=True)
     for key, value in (("occupied_thresh", occupied), ("free_thresh", free)):
         if not 0.0 <= value <= 1.0:
             fail(f"{key} must be in [0, 1], got {data[key]!r}")
@@ -203,8 +200,8 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True,
     mode = data.get("mode", "trinary")
     if mode not in _ROS_MODES:
         fail(f"mode must be one of {', '.join(_ROS_MODES)}, got {mode!r}")
-    suggested = {key: _check_pose(data[key], key, fail)
-                 for key in _SUGGESTED_KEYS if key in data}
+    suggested = {key: check_pose(data[key], key, fail)
+                 for key in SUGGESTED_KEYS if key in data}
 
     # An absolute image path replaces the folder when joined.
     level, full, opaque = _read_levels(path.parent / image, fail)
@@ -236,10 +233,11 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True,
     else:
         bounds = (ox, oy, ox + width, oy + height)
     description = data.get("description")
-    return cls(bounds, list(shapely.get_parts(union)) if not union.is_empty else [],
-               name=path.stem, suggested=suggested,
-               description=description if isinstance(description, str) else None,
-               resolution=resolution, source=path)
+    return {"bounds": bounds,
+            "obstacles": list(shapely.get_parts(union)) if not union.is_empty else [],
+            "name": path.stem, "suggested": suggested,
+            "description": description if isinstance(description, str) else None,
+            "resolution": resolution, "source": path}
 
 
 # --- helpers ----------------------------------------------------------------------------------
@@ -274,15 +272,15 @@ def _json_obstacle(item, what: str, fail: Callable[[str], NoReturn]) -> BaseGeom
         unknown = ", ".join(repr(k) for k in item) or "no key"
         fail(f"{what}: unknown obstacle kind {unknown} (expected 'polygon' or 'circle')")
     if kinds[0] == "circle":
-        x, y, r = _numbers(item["circle"], 3, f"{what} (circle)", "[x, y, r]", fail)
+        x, y, r = numbers(item["circle"], 3, f"{what} (circle)", "[x, y, r]", fail)
         if r <= 0:
             fail(f"{what} (circle): radius must be > 0, got {item['circle'][2]!r}")
-        return shapely.Point(x, y).buffer(r * _CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
+        return shapely.Point(x, y).buffer(r * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
     where = f"{what} (polygon)"
     points = item["polygon"]
     if not isinstance(points, list):
         fail(f"{where} must be a list of [x, y] points, got {_kind(points)}")
-    coords = [tuple(_numbers(p, 2, f"{where} point {j}", "[x, y]", fail))
+    coords = [tuple(numbers(p, 2, f"{where} point {j}", "[x, y]", fail))
               for j, p in enumerate(points)]
     if len(coords) > 1 and coords[0] == coords[-1]:
         coords.pop()

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -27,18 +27,19 @@ from shapely.geometry.base import BaseGeometry
 
 from .._validate import as_batch
 from ..errors import InputFileError, ParameterError
+from .map_files import read_json, read_ros
+from .map_values import (
+    CIRCUMSCRIBE,
+    QUAD_SEGS,
+    SUGGESTED_KEYS,
+    Bounds,
+    Pose,
+    check_bounds,
+    check_pose,
+)
 
 __all__ = ["Map"]
 
-Bounds = tuple[float, float, float, float]
-Pose = tuple[float, float, float]
-
-# Segments per quarter circle for circles and buffers. With the polygon drawn around the
-# circle, the excess is r (1 / cos(pi / 64) - 1) ~ 0.0012 r: negligible next to any tracking
-# precision, and always on the side of declaring less space free.
-QUAD_SEGS = 16
-_CIRCUMSCRIBE = 1.0 / math.cos(math.pi / (4 * QUAD_SEGS))
-_SUGGESTED_KEYS = ("start", "goal")
 
 
 class Map:
@@ -87,7 +88,7 @@ class Map:
                  = (), *, name: str = "map", suggested: Mapping[str, Sequence[float]] | None
                  = None, description: str | None = None, resolution: float | None = None,
                  source: str | os.PathLike | None = None, inflation: float = 0.0) -> None:
-        self.bounds: Bounds = _check_bounds(bounds, _parameter_error)
+        self.bounds: Bounds = check_bounds(bounds, _parameter_error)
         if isinstance(obstacles, BaseGeometry):
             obstacles = [obstacles]
         try:
@@ -109,9 +110,9 @@ class Map:
         self.name = str(name)
         self.suggested: dict[str, Pose] = {}
         for key, pose in (suggested or {}).items():
-            if key not in _SUGGESTED_KEYS:
+            if key not in SUGGESTED_KEYS:
                 raise ParameterError(f"suggested poses are 'start' and 'goal', got {key!r}")
-            self.suggested[key] = _check_pose(pose, key, _parameter_error)
+            self.suggested[key] = check_pose(pose, key, _parameter_error)
         self.description = description
         self.resolution = resolution
         self.source = None if source is None else Path(source)
@@ -167,10 +168,7 @@ class Map:
         InputFileError
             With one line naming the file and the problem.
         """
-        # Imported when called: map_files imports this module to build Maps.
-        from .map_files import read_json
-
-        return read_json(path, cls=cls)
+        return cls(**read_json(path))
 
     @classmethod
     def from_ros(cls, path: str | os.PathLike, *, unknown_is_obstacle: bool = True) -> Map:
@@ -196,9 +194,7 @@ class Map:
         InputFileError
             With one line naming the file and the problem.
         """
-        from .map_files import read_ros
-
-        return read_ros(path, unknown_is_obstacle=unknown_is_obstacle, cls=cls)
+        return cls(**read_ros(path, unknown_is_obstacle=unknown_is_obstacle))
 
     # --- queries ----------------------------------------------------------------------------
 
@@ -316,7 +312,7 @@ class Map:
         if r == 0.0 or self.union.is_empty:
             obstacles: list[BaseGeometry] = list(self.obstacles)
         else:
-            grown = shapely.buffer(self.union, r * _CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
+            grown = shapely.buffer(self.union, r * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
             obstacles = list(shapely.get_parts(grown))
         return Map(bounds, obstacles, name=f"{self.name} inflated by {r:g} m",
                    suggested=self.suggested, description=self.description,
@@ -455,52 +451,6 @@ def _non_negative(value, name: str) -> float:
     if not math.isfinite(v) or v < 0:
         raise ParameterError(f"{name} must be a number >= 0, got {value!r}")
     return v
-
-
-def _is_number(value) -> bool:
-    # bool is an int in Python but true/false in a map file is a mistake, not a coordinate.
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _number(value, what: str, fail: Callable[[str], NoReturn], *,
-            strings: bool = False) -> float:
-    if strings and isinstance(value, str):
-        # PyYAML (YAML 1.1) reads 5e-2 as a string; ROS's YAML parser reads it as a number.
-        try:
-            value = float(value)
-        except ValueError:
-            pass
-    if not _is_number(value):
-        fail(f"{what}: expected a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        fail(f"{what}: non-finite number {value!r}")
-    return v
-
-
-def _numbers(value, count: int, what: str, form: str,
-             fail: Callable[[str], NoReturn]) -> list[float]:
-    if not isinstance(value, list | tuple) or len(value) != count:
-        fail(f"{what} must be {count} numbers {form}, got {value!r}")
-    return [_number(v, what, fail) for v in value]
-
-
-def _check_bounds(value, fail: Callable[[str], NoReturn]) -> Bounds:
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    xmin, ymin, xmax, ymax = _numbers(value, 4, "bounds", "[xmin, ymin, xmax, ymax]", fail)
-    if xmin >= xmax:
-        fail(f"bounds: xmin ({xmin:g}) must be < xmax ({xmax:g})")
-    if ymin >= ymax:
-        fail(f"bounds: ymin ({ymin:g}) must be < ymax ({ymax:g})")
-    return (xmin, ymin, xmax, ymax)
-
-
-def _check_pose(value, key: str, fail: Callable[[str], NoReturn]) -> Pose:
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    x, y, theta = _numbers(value, 3, key, "[x, y, theta]", fail)
-    return (x, y, theta)
 
 
 def _draw(ax, geometry: BaseGeometry, **style) -> None:

@@ -16,11 +16,12 @@ Both give the vehicle's own controls; the chart or group lives inside the contro
 See docs/architecture.md.
 """
 
+from . import factory  # registers the factory behind Tracker.for_vehicle
 from .base import Tracker
 from .chart import ChartTracker
 from .sampling import predict_pose, reference_arrays
 from .se2 import SE2Tracker
 from .transverse import TransverseTracker
 
-__all__ = ["ChartTracker", "SE2Tracker", "Tracker", "TransverseTracker", "predict_pose",
-           "reference_arrays"]
+__all__ = ["ChartTracker", "SE2Tracker", "Tracker", "TransverseTracker", "factory",
+           "predict_pose", "reference_arrays"]

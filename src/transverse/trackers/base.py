@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import ClassVar
 
 import numpy as np
@@ -53,6 +54,9 @@ class Tracker(ABC):
     name: str
     n_angles: int
     sampled_only: ClassVar[bool] = False
+    #: the factory behind :meth:`for_vehicle`, registered by ``trackers/factory.py``: it
+    #: knows which tracker fits which vehicle, the interface does not
+    _factory: ClassVar[Callable[..., Tracker] | None] = None
 
     def __init__(self) -> None:
         self.reset()
@@ -66,9 +70,7 @@ class Tracker(ABC):
         (``chart``, ``gain``, ``tube_fraction``, ``heading_bound``, ``steer_bound``,
         ``funnel_rate``, ``first_tube`` and the vehicle's parameters).
         """
-        from .factory import tracker_for_vehicle  # the factory knows the kinds; the base not
-
-        return tracker_for_vehicle(vehicle, precision, **options)
+        return Tracker._factory(vehicle, precision, **options)
 
     # --- the law -------------------------------------------------------------------------
     @abstractmethod
@@ -186,16 +188,20 @@ class Tracker(ABC):
     def initial_alpha(self, q, ref_pose) -> np.ndarray:
         """The angles (..., n_angles) to start from q with the reference at ``ref_pose``."""
 
-    def initial_alpha_for(self, reference, q, t0: float | None = None, *,
-                          horizon: float = 2.0, period: float = 0.02,
-                          spread: float = 1e-3) -> np.ndarray:
-        """Angles to start one robot on ``reference`` from q, chosen by a short look-ahead
-        of the tracker's own kinematic loop (:func:`~transverse.trackers.lookahead.
-        initial_alpha_for`). Calls :meth:`start` at t0 (default the reference's start)."""
-        from .lookahead import initial_alpha_for
-
-        return initial_alpha_for(self, reference, q, t0, horizon=horizon, period=period,
-                                 spread=spread)
+    def initial_alpha_for(self, reference, q, t0: float | None = None, **look_ahead
+                          ) -> np.ndarray:
+        """Angles to start one robot on ``reference`` from q, for a run of its own (the
+        physics loop): :meth:`initial_alpha` after :meth:`start` at t0 (default the
+        reference's start). A transverse tracker chooses among the torus's candidates by a
+        look-ahead of its kinematic loop (``look_ahead``: its horizon, period, spread)."""
+        q = as_batch(q, self.vehicle.dim, "configuration q")
+        if q.ndim != 1:
+            raise ShapeError(f"initial_alpha_for chooses for one robot: q must be "
+                             f"({self.vehicle.dim},), got shape {q.shape}")
+        t0 = float(reference.t0 if t0 is None else t0)
+        pose0, _ = reference_arrays(reference.at(t0))
+        self.start(t0, q, pose0)
+        return self.initial_alpha(q, pose0)
 
     # --- errors and domain ---------------------------------------------------------------
     def errors(self, q, ref_pose) -> tuple[np.ndarray, np.ndarray]:

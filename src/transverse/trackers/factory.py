@@ -6,6 +6,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..vehicles import Vehicle, make_vehicle
+from .base import Tracker
 from .chart import ChartTracker
 from .se2 import SE2Tracker
 from .transverse import TransverseTracker
@@ -78,3 +79,6 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
                         tube_fraction=tube_fraction, heading_bound=heading_bound,
                         steer_bound=steer_bound, funnel_rate=funnel_rate,
                         first_tube=first_tube)
+
+
+Tracker._factory = tracker_for_vehicle

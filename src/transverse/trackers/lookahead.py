@@ -16,13 +16,12 @@ import numpy as np
 from .._validate import as_batch
 from ..errors import ShapeError
 from ..functions.torus import default_points_per_axis, grid_minima, torus_grid
-from .base import Tracker
 from .sampling import predict_pose, reference_arrays
 
 __all__ = ["initial_alpha_for"]
 
 
-def initial_alpha_for(tracker: Tracker, reference, q, t0: float | None = None, *,
+def initial_alpha_for(tracker, reference, q, t0: float | None = None, *,
                       horizon: float = 2.0, period: float = 0.02,
                       spread: float = 1e-3) -> np.ndarray:
     """Angles to start one robot on ``reference`` from q, chosen by a short look-ahead.
@@ -39,7 +38,8 @@ def initial_alpha_for(tracker: Tracker, reference, q, t0: float | None = None, *
 
     Parameters
     ----------
-    tracker : Tracker
+    tracker : TransverseTracker
+        (Not annotated: that module calls this one.)
     reference : Reference
     q : (dim,) array
         The robot's configuration at t0.
@@ -52,8 +52,6 @@ def initial_alpha_for(tracker: Tracker, reference, q, t0: float | None = None, *
     -------
     (n_angles,) array
     """
-    from .transverse import TransverseTracker
-
     q = as_batch(q, tracker.vehicle.dim, "configuration q")
     if q.ndim != 1:
         raise ShapeError(f"initial_alpha_for chooses for one robot: q must be "
@@ -62,8 +60,6 @@ def initial_alpha_for(tracker: Tracker, reference, q, t0: float | None = None, *
     pose0, _ = reference_arrays(reference.at(t0))
     tracker.start(t0, q, pose0)
     k = tracker.n_angles
-    if k == 0 or not isinstance(tracker, TransverseTracker):
-        return tracker.initial_alpha(q, pose0)
     per_axis = default_points_per_axis(k, 1024)
     grid = torus_grid(k, per_axis)
     data = tracker._cost_data(q[None, :], pose0[None, :])

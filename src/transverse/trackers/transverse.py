@@ -14,6 +14,7 @@ from ..errors import ParameterError
 from ..functions.base import TransverseFunction
 from ..functions.torus import batched_argmin
 from ..functions.tube import Tube
+from . import lookahead
 from .base import Tracker
 
 __all__ = ["TransverseTracker", "angle_bound", "check_fraction"]
@@ -71,6 +72,15 @@ class TransverseTracker(Tracker):
                               int(np.prod(batch, dtype=int)), k,
                               points_per_axis=INITIAL_GRID.get(k, 6))
         return best.reshape(*batch, k)
+
+    def initial_alpha_for(self, reference, q, t0: float | None = None, *,
+                          horizon: float = 2.0, period: float = 0.02,
+                          spread: float = 1e-3) -> np.ndarray:
+        """Angles to start one robot on ``reference`` from q, chosen among the torus's
+        candidates by a short look-ahead of the tracker's own kinematic loop
+        (:func:`~transverse.trackers.lookahead.initial_alpha_for`). Calls :meth:`start`."""
+        return lookahead.initial_alpha_for(self, reference, q, t0, horizon=horizon,
+                                           period=period, spread=spread)
 
     def start_size(self):
         """The tube's dilations at the run's start (:meth:`Tube.size` at its first time)."""

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
@@ -19,9 +18,6 @@ from .. import _components as comp
 from .._symbolic import lambdify_matrix
 from .._validate import as_batch
 from ..errors import DomainError, ParameterError
-
-if TYPE_CHECKING:
-    from .chart import Chart
 
 __all__ = ["Vehicle"]
 
@@ -193,9 +189,11 @@ class Vehicle(ABC):
         """Polygons to draw (bodies and wheels), each (..., k, 2) in world coordinates."""
 
     @abstractmethod
-    def chart(self, name: str) -> Chart:
-        """The chart ``name`` from the configuration relative to the reference to a (2, n)
-        chain (each vehicle has a default name); ParameterError for an unknown name."""
+    def chart(self, name: str):
+        """The :class:`~transverse.vehicles.chart.Chart` ``name`` from the configuration
+        relative to the reference to a (2, n) chain (each vehicle has a default name);
+        ParameterError for an unknown name. (Not annotated: the chart module builds on
+        this one.)"""
 
     def describe(self) -> dict:
         """The vehicle as recorded in ``metrics.json``."""
