@@ -191,17 +191,24 @@ class Tracker(ABC):
     def initial_alpha_for(self, reference, q, t0: float | None = None, **look_ahead
                           ) -> np.ndarray:
         """Angles to start one robot on ``reference`` from q, for a run of its own (the
-        physics loop): :meth:`initial_alpha` after :meth:`start` at t0 (default the
-        reference's start). A transverse tracker chooses among the torus's candidates by a
-        look-ahead of its kinematic loop (``look_ahead``: its horizon, period, spread)."""
+        physics loop): :meth:`initial_alpha` after :meth:`start_on`. A transverse tracker
+        chooses among the torus's candidates by a look-ahead of its kinematic loop
+        (``look_ahead``: its horizon, period, spread)."""
+        q, _, pose0 = self.start_on(reference, q, t0)
+        return self.initial_alpha(q, pose0)
+
+    def start_on(self, reference, q, t0: float | None = None
+                 ) -> tuple[np.ndarray, float, np.ndarray]:
+        """Begin one robot's run on ``reference`` from q at t0 (default the reference's
+        start): :meth:`start`. Returns the checked q (dim,), t0 and the reference's pose."""
         q = as_batch(q, self.vehicle.dim, "configuration q")
         if q.ndim != 1:
-            raise ShapeError(f"initial_alpha_for chooses for one robot: q must be "
-                             f"({self.vehicle.dim},), got shape {q.shape}")
+            raise ShapeError(f"one robot's run: q must be ({self.vehicle.dim},), got shape "
+                             f"{q.shape}")
         t0 = float(reference.t0 if t0 is None else t0)
         pose0, _ = reference_arrays(reference.at(t0))
         self.start(t0, q, pose0)
-        return self.initial_alpha(q, pose0)
+        return q, t0, pose0
 
     # --- errors and domain ---------------------------------------------------------------
     def errors(self, q, ref_pose) -> tuple[np.ndarray, np.ndarray]:

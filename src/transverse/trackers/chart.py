@@ -10,6 +10,7 @@ path (:mod:`.kernels`).
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import cached_property
 
 import numpy as np
 import sympy as sp
@@ -158,8 +159,12 @@ class ChartTracker(TransverseTracker):
                          else first_tube)
         self._unit = unit
         self._exponents = tuple(tuple(int(e) for e in v) for v in dilation_exponents(chart.n))
-        self._kernel = chart_kernel(chart, unit, self.law) if self.n_angles <= 2 else None
         super().__init__()
+
+    @cached_property
+    def _kernel(self) -> Callable | None:
+        """The compiled one-robot law (:func:`chart_kernel`), built on first use."""
+        return chart_kernel(self.chart, self._unit, self.law)
 
     @property
     def funnel_rate(self) -> float | None:
@@ -174,8 +179,8 @@ class ChartTracker(TransverseTracker):
     # --- the law -------------------------------------------------------------------------
     def evaluate(self, t, q, alpha, pose, twist):
         size = self.tube.size(t)
-        if (self._kernel is not None and q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1
-                and type(size[0]) is float):
+        if (q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and type(size[0]) is float
+                and self._kernel is not None):
             out = self._evaluate_floats(q, alpha, pose, twist, size)
             if out is not None:
                 return out

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import as_batch
-from ..errors import ShapeError
 from ..functions.torus import default_points_per_axis, grid_minima, torus_grid
 from .sampling import predict_pose, reference_arrays
 
@@ -32,9 +30,9 @@ def initial_alpha_for(tracker, reference, q, t0: float | None = None, *,
     the reference (midpoint rule, ``period``); the candidate whose largest angle rate is
     smallest wins, the one with least initial error among those within 10 % of it.
 
-    Calls :meth:`Tracker.start` (the tube's funnel) at t0. For a robot's physics run, where
-    the controller may start in any state: the error bound after the transient is the same
-    for every start.
+    Starts the run (:meth:`Tracker.start_on`: the tube's funnel) at t0. For a robot's
+    physics run, where the controller may start in any state: the error bound after the
+    transient is the same for every start.
 
     Parameters
     ----------
@@ -52,13 +50,7 @@ def initial_alpha_for(tracker, reference, q, t0: float | None = None, *,
     -------
     (n_angles,) array
     """
-    q = as_batch(q, tracker.vehicle.dim, "configuration q")
-    if q.ndim != 1:
-        raise ShapeError(f"initial_alpha_for chooses for one robot: q must be "
-                         f"({tracker.vehicle.dim},), got shape {q.shape}")
-    t0 = float(reference.t0 if t0 is None else t0)
-    pose0, _ = reference_arrays(reference.at(t0))
-    tracker.start(t0, q, pose0)
+    q, t0, pose0 = tracker.start_on(reference, q, t0)
     k = tracker.n_angles
     per_axis = default_points_per_axis(k, 1024)
     grid = torus_grid(k, per_axis)

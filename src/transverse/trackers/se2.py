@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import cached_property
 
 import numpy as np
 import sympy as sp
@@ -142,8 +143,12 @@ class SE2Tracker(TransverseTracker):
         self.eta = math.exp(B) / self.eps
         self.f = SE2TransverseFunction(self.eps, self.eta)
         self.n_angles = 1
-        self._kernel = se2_kernel(vehicle, self.gain)
         super().__init__()
+
+    @cached_property
+    def _kernel(self) -> Callable:
+        """The compiled one-robot law (:func:`se2_kernel`), built on first use."""
+        return se2_kernel(self.vehicle, self.gain)
 
     def evaluate(self, t, q, alpha, pose, twist):
         size = self.tube.size(t)
