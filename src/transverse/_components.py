@@ -41,13 +41,14 @@ class Backend(NamedTuple):
     sin: object
     tan: object
     arctan: object
+    sqrt: object
     wrap: object
 
 
 #: numpy arrays (a batch, a grid, a time series)
-ARRAY = Backend(np.cos, np.sin, np.tan, np.arctan, wrap_angle)
+ARRAY = Backend(np.cos, np.sin, np.tan, np.arctan, np.sqrt, wrap_angle)
 #: Python floats (one robot)
-FLOAT = Backend(math.cos, math.sin, math.tan, math.atan, wrap_angle)
+FLOAT = Backend(math.cos, math.sin, math.tan, math.atan, math.sqrt, wrap_angle)
 #: sympy expressions: what a formula is traced with, to derive or compile it
-SYMBOLIC = Backend(sp.cos, sp.sin, sp.tan, sp.atan,
+SYMBOLIC = Backend(sp.cos, sp.sin, sp.tan, sp.atan, sp.sqrt,
                    lambda a: sp.Mod(a + sp.pi, 2 * sp.pi) - sp.pi)

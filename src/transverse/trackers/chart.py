@@ -81,7 +81,7 @@ def chart_kernel(chart: Chart, unit: ChainTransverseFunction, law: ChainLaw
                  ) -> Callable | None:
     """:func:`chart_controls` compiled for one robot on Python floats, or None.
 
-    ``fn(*q_rel, a_r, b_r, omega_r, *alpha, a, b, a'/a, b'/b) -> [w_1, w_2, *alpha_dot]``,
+    ``fn(q_rel, (a_r, b_r, omega_r), alpha, (a, b, a'/a, b'/b)) -> [w_1, w_2, *alpha_dot]``,
     traced from :func:`chart_controls` with the chart's and the unit function's exact
     expressions. None for more than two angles, where law (17) solves its angle rates
     numerically (``solve_chain_components``). Cached per chart, function and gain.
@@ -100,7 +100,7 @@ def chart_kernel(chart: Chart, unit: ChainTransverseFunction, law: ChainLaw
         outputs = chart_controls(law, x, N, g0, list(f),
                                  [[jac[i, j] for j in range(k)] for i in range(chart.n)],
                                  size, (p, q))
-        _KERNELS[key] = compile_floats([*chart.symbols, *twist, *angles, *size], outputs,
+        _KERNELS[key] = compile_floats([chart.symbols, twist, angles, size], outputs,
                                        chart.program)
     return _KERNELS[key]
 
@@ -196,7 +196,7 @@ class ChartTracker(TransverseTracker):
         float overflow or a division by zero, which the array path turns into inf/nan)."""
         q_rel = self.vehicle.relative_components(q.tolist(), pose.tolist(), comp.FLOAT)
         try:
-            out = self._kernel(*q_rel, *twist.tolist(), *alpha.tolist(), *size)
+            out = self._kernel(q_rel, twist.tolist(), alpha.tolist(), size)
         except (ArithmeticError, ValueError):
             return None
         return np.array(out[:2]), np.array(out[2:])

@@ -34,12 +34,15 @@ def exact(exprs: Sequence) -> list:
     return out
 
 
-def compile_floats(args: Sequence[sp.Symbol], outputs: Sequence,
+def compile_floats(args: Sequence[Sequence[sp.Symbol]], outputs: Sequence,
                    program: Program | None = None) -> Callable:
-    """``fn(*floats) -> list of floats``: ``outputs`` compiled for Python floats.
+    """``fn(*groups) -> list of floats``: ``outputs`` compiled for Python floats.
 
+    ``args`` are groups of symbols, each passed as one sequence of floats (a
+    configuration, a pose, ...: unpacked inside, cheaper than one long argument list).
     ``program`` holds the named assignments the outputs use, if any (a train's chart).
     """
+    args = [list(group) for group in args]
     outputs = exact(outputs)
     if program is None:
         return sp.lambdify(list(args), outputs, modules="math", cse=True)

@@ -34,15 +34,21 @@ def se2_error(rel, alpha, a, b, xp: comp.Backend = comp.ARRAY):
     """z = g~ f(alpha)^-1 on components, and the parts of f the law reuses.
 
     ``rel`` = (p_x, p_y, p_theta), the robot's pose in the reference frame; (a, b) the
-    function's dilations. Returns ((z_x, z_y, z_theta), (f_theta, f_x', f_y', f_theta')),
-    z_theta wrapped to [-pi, pi).
+    function's dilations. Returns ((z_x, z_y, z_theta), (f_x', f_y', f_theta'),
+    (cos, sin) of p_theta and of f_theta), z_theta wrapped to [-pi, pi). The rotation by
+    p_theta - f_theta is composed from the two (a grid of angles against a batch of robots
+    then costs no trigonometry per pair), and f_theta = arctan(b cos alpha) gives its cos
+    and sin without any.
     """
     px, py, pth = rel
     fx, fy, fth, dfx, dfy, dfth = se2_components(alpha, a, b, xp)
-    r = pth - fth
-    cr, sr = xp.cos(r), xp.sin(r)
-    return (px - (cr * fx - sr * fy), py - (sr * fx + cr * fy), xp.wrap(r)), \
-        (fth, dfx, dfy, dfth)
+    cp, sp_ = xp.cos(pth), xp.sin(pth)
+    bc = b * xp.cos(alpha)
+    cf = 1 / xp.sqrt(1 + bc * bc)
+    sf = bc * cf
+    cr, sr = cp * cf + sp_ * sf, sp_ * cf - cp * sf
+    z = (px - (cr * fx - sr * fy), py - (sr * fx + cr * fy), xp.wrap(pth - fth))
+    return z, (dfx, dfy, dfth), (cp, sp_, cf, sf)
 
 
 def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY) -> list:
@@ -61,8 +67,8 @@ def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY) -
         k1 = k2.
     """
     a, b, rate_a, rate_b = size
-    (zx, zy, zth), (fth, dfx, dfy, dfth) = se2_error(rel, alpha, a, b, xp)
-    px, py, pth = rel
+    (zx, zy, zth), (dfx, dfy, dfth), (cp, sp_, cf, sf) = se2_error(rel, alpha, a, b, xp)
+    px, py, _ = rel
     a_r, b_r, om_r = twist
     k = gain
     # xi_r + lambda(z), lambda = (-k1 z_p + k2 z_theta J z_p, -k2 z_theta)
@@ -71,9 +77,7 @@ def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY) -
     om = om_r - k * zth
     # Ad_{g~^-1}(u, om) = (R(p_theta)^T (u + om J p), om)
     ux, uy = ux - om * py, uy + om * px
-    cp, sp_ = xp.cos(pth), xp.sin(pth)
     r1, r2 = cp * ux + sp_ * uy, cp * uy - sp_ * ux
-    cf, sf = xp.cos(fth), xp.sin(fth)
     if not is_fixed(rate_a, rate_b):
         # + f^-1 df/dt = (R(-f_theta) (f_x, f_y)_t, f_theta_t): the tube's own motion
         tx, ty, tth = se2_time_derivative(alpha, a, b, rate_a, rate_b, xp)
@@ -89,8 +93,8 @@ _KERNELS: dict[tuple, Callable] = {}
 
 def se2_kernel(vehicle: Vehicle, gain: float) -> Callable:
     """:func:`se2_controls` compiled for one robot on Python floats, cached per gain:
-    ``fn(x, y, theta, x_r, y_r, theta_r, a_r, b_r, omega_r, alpha, a, b, a'/a, b'/b)
-    -> [v, omega, alpha_dot]``."""
+    ``fn((x, y, theta), (x_r, y_r, theta_r), (a_r, b_r, omega_r), (alpha,),
+    (a, b, a'/a, b'/b)) -> [v, omega, alpha_dot]``."""
     key = (vehicle.kind, gain)
     if key not in _KERNELS:
         q = sp.symbols("x y theta", real=True)
@@ -100,7 +104,7 @@ def se2_kernel(vehicle: Vehicle, gain: float) -> Callable:
         size = sp.symbols("tube_a tube_b tube_rate_a tube_rate_b", real=True)
         rel = vehicle.relative_components(q, pose, comp.SYMBOLIC)
         outputs = se2_controls(rel, alpha, twist, size, gain, comp.SYMBOLIC)
-        _KERNELS[key] = compile_floats([*q, *pose, *twist, alpha, *size], outputs)
+        _KERNELS[key] = compile_floats([q, pose, twist, [alpha], size], outputs)
     return _KERNELS[key]
 
 
@@ -154,8 +158,8 @@ class SE2Tracker(TransverseTracker):
         size = self.tube.size(t)
         if q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and type(size[0]) is float:
             try:
-                out = self._kernel(*q.tolist(), *pose.tolist(), *twist.tolist(),
-                                   *alpha.tolist(), *size)
+                out = self._kernel(q.tolist(), pose.tolist(), twist.tolist(), alpha.tolist(),
+                                   size)
             except (ArithmeticError, ValueError):
                 pass  # an overflow or a division by zero: the array path gives inf / nan
             else:
@@ -174,7 +178,7 @@ class SE2Tracker(TransverseTracker):
         t = np.asarray(t, dtype=float).reshape(-1, *[1] * (q.ndim - 2)) if q.ndim > 1 else t
         a, b, _, _ = self.tube.size(t)
         rel = comp.split(self.vehicle.relative(q, np.asarray(ref_pose, dtype=float)))
-        z, _ = se2_error(rel, np.asarray(alpha, dtype=float)[..., 0], a, b)
+        z, _, _ = se2_error(rel, np.asarray(alpha, dtype=float)[..., 0], a, b)
         return comp.join(z)
 
     def _cost_data(self, q, ref_pose):
@@ -186,7 +190,7 @@ class SE2Tracker(TransverseTracker):
         rows = [part[index, None] for part in rel]
         if np.ndim(a):  # one first tube per robot
             a, b = a[index, None], b[index, None]
-        (zx, zy, zth), _ = se2_error(rows, alpha[..., 0], a, b)
+        (zx, zy, zth), _, _ = se2_error(rows, alpha[..., 0], a, b)
         return zx**2 + zy**2 + zth**2
 
     def describe(self):
