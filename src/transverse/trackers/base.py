@@ -146,7 +146,7 @@ class Tracker(ABC):
                 raise ParameterError(f"step time {t} is before the previous step's "
                                      f"{self._last_t}")
             self.alpha = self.alpha + self._alpha_dot * dt
-        if self.alpha.shape[:-1] != q.shape[:-1]:
+        if (q.ndim > 1 or self.alpha.ndim > 1) and self.alpha.shape[:-1] != q.shape[:-1]:
             raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
                              f"{self.alpha.shape[:-1]}; call reset() between runs")
         if hold is None:

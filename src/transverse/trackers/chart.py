@@ -199,7 +199,8 @@ class ChartTracker(TransverseTracker):
             out = self._kernel(q_rel, twist.tolist(), alpha.tolist(), size)
         except (ArithmeticError, ValueError):
             return None
-        return np.array(out[:2]), np.array(out[2:])
+        out = np.array(out)
+        return out[:2], out[2:]
 
     # --- the initial angles --------------------------------------------------------------
     def _cost_data(self, q, ref_pose):

@@ -163,7 +163,8 @@ class SE2Tracker(TransverseTracker):
             except (ArithmeticError, ValueError):
                 pass  # an overflow or a division by zero: the array path gives inf / nan
             else:
-                return np.array(out[:2]), np.array(out[2:])
+                out = np.array(out)
+                return out[:2], out[2:]
         rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
         v, om, alpha_dot = se2_controls(rel, comp.split(alpha)[0], comp.split(twist), size,
                                         self.gain)
