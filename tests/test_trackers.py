@@ -92,7 +92,7 @@ def test_the_compiled_chart_path_is_law_17(kind, chart, params):
     ch, n = tracker.chart, tracker.chart.n
     A = chain_shift(n)
     K = -0.7 * np.eye(n)
-    p, qe = dilation_exponents(n)
+    p, qe = (np.array(e, dtype=float) for e in dilation_exponents(n))
     rng = np.random.default_rng(RNG_SEED)
     for q, pose, twist, alpha, size in random_states(tracker, rng, 25):
         with_size(tracker, size)

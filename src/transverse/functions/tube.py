@@ -66,15 +66,14 @@ class TubeBounds:
     steer_bound: float | None = None
 
 
-def dilation_exponents(n: int) -> tuple[np.ndarray, np.ndarray]:
+def dilation_exponents(n: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """(p, q): component k of the (2, n) chain's f scales as a^p_k b^q_k.
 
     The chain (16) is invariant under x -> (a x1, b x2, a b x3, a^2 b x4, ..., a^(n-2) b xn),
     u -> (a u1, b u2), so p = (1, 0, 1, 2, ..., n-2) and q = (0, 1, 1, ..., 1); Prop. 2's
     f_eps with the second dilation eta is (a, b) = (eps, eps eta).
     """
-    return (np.array([1, 0, *range(1, n - 1)], dtype=float),
-            np.array([0, *[1] * (n - 1)], dtype=float))
+    return (1, 0, *range(1, n - 1)), (0, *[1] * (n - 1))
 
 
 def dilation_scale(a, b, exponents) -> list:
@@ -183,6 +182,10 @@ class Tube:
         # after this time the remaining shrink is rounding: the tube is the target one
         self._closes_at = float(t0) + max(0.0, math.log(spread / CLOSED)) / self.funnel_rate
 
+    def start_size(self):
+        """:meth:`size` at the run's start (the first tube; the target without a funnel)."""
+        return self.size(0.0 if self.schedule is None else self.schedule[0])
+
     def fixed_at(self, t) -> bool:
         """Whether the tube is the target one, to rounding, at time(s) t (f then is fixed)."""
         if self.schedule is None:
@@ -227,7 +230,7 @@ def chain_log_dilations(unit: ChainTransverseFunction, position: tuple[int, int]
     n = unit.n
     values = _unit_grid_values(unit)
     peak = np.max(np.abs(values), axis=0)
-    p, q = dilation_exponents(n)
+    p, q = (np.array(e, dtype=float) for e in dilation_exponents(n))
     i, j = position
     caps = [(h, np.log(c / peak[h])) for h, c in limits]
 

@@ -96,10 +96,9 @@ def chart_kernel(chart: Chart, unit: ChainTransverseFunction, law: ChainLaw
         x, N, g0 = chart.symbolic_terms(twist)
         f, angles = unit.symbolic()
         jac = f.jacobian(sp.Matrix(angles))
-        p, q = (tuple(int(e) for e in v) for v in dilation_exponents(chart.n))
         outputs = chart_controls(law, x, N, g0, list(f),
                                  [[jac[i, j] for j in range(k)] for i in range(chart.n)],
-                                 size, (p, q))
+                                 size, dilation_exponents(chart.n))
         _KERNELS[key] = compile_floats([chart.symbols, twist, angles, size], outputs,
                                        chart.program)
     return _KERNELS[key]
@@ -158,7 +157,7 @@ class ChartTracker(TransverseTracker):
                          first_tube=(1.0 if chart.n <= 4 else 3.0) if first_tube is None
                          else first_tube)
         self._unit = unit
-        self._exponents = tuple(tuple(int(e) for e in v) for v in dilation_exponents(chart.n))
+        self._exponents = dilation_exponents(chart.n)
         super().__init__()
 
     @cached_property
@@ -205,7 +204,7 @@ class ChartTracker(TransverseTracker):
     # --- the initial angles --------------------------------------------------------------
     def _cost_data(self, q, ref_pose):
         x = self.chart.phi(self.vehicle.relative(q, ref_pose))
-        a, b, _, _ = self.start_size()
+        a, b, _, _ = self.tube.start_size()
         return x, np.broadcast_to(comp.join(dilation_scale(a, b, self._exponents)), x.shape)
 
     def _alpha_cost(self, data, index, alpha):

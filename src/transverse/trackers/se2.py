@@ -183,7 +183,7 @@ class SE2Tracker(TransverseTracker):
         return comp.join(z)
 
     def _cost_data(self, q, ref_pose):
-        a, b, _, _ = self.start_size()
+        a, b, _, _ = self.tube.start_size()
         return (*comp.split(self.vehicle.relative(q, ref_pose)), a, b)
 
     def _alpha_cost(self, data, index, alpha):

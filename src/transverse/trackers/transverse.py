@@ -82,11 +82,6 @@ class TransverseTracker(Tracker):
         return lookahead.initial_alpha_for(self, reference, q, t0, horizon=horizon,
                                            period=period, spread=spread)
 
-    def start_size(self):
-        """The tube's dilations at the run's start (:meth:`Tube.size` at its first time)."""
-        schedule = self.tube.schedule
-        return self.tube.size(0.0 if schedule is None else schedule[0])
-
     @abstractmethod
     def _cost_data(self, q: np.ndarray, ref_pose: np.ndarray) -> tuple:
         """What the initial error of robots q (N, dim) against f(alpha) needs, per robot."""
