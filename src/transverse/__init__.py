@@ -35,7 +35,16 @@ from .references import BUILTIN_REFERENCES, Reference, ReferenceState, reference
 from .simulate import Result, TrackingErrors, simulate
 from .systems import ChainSystem, ControlAffineSystem
 from .trackers import ChartTracker, SE2Tracker, Tracker, TransverseTracker
-from .vehicles import Car, CarTrailers, Chart, Unicycle, UnicycleTrailers, Vehicle, make_vehicle
+from .vehicles import (
+    Car,
+    CarTrailers,
+    Chart,
+    Limits,
+    Unicycle,
+    UnicycleTrailers,
+    Vehicle,
+    make_vehicle,
+)
 
 
 def __getattr__(name):
@@ -68,6 +77,7 @@ __all__ = [
     "FeedbackLaw",
     "InputFileError",
     "LarcResult",
+    "Limits",
     "NonFiniteError",
     "NotHurwitzError",
     "NotTransverseError",

@@ -199,8 +199,8 @@ class MPCTracker(BaselineTracker):
         self._plan = None  # reset() may run before the NLP exists
         super().__init__(vehicle, precision)
         limits = self.vehicle.limits
-        self.bounds = {"v": min(speed, limits.get("v", math.inf)),
-                       "omega": min(turn, limits.get("omega", math.inf))}
+        self.bounds = {"v": min(speed, limits.max_speed or math.inf),
+                       "omega": min(turn, limits.max_turn_rate or math.inf)}
         self.gains = {"horizon": self.horizon, "dt": self.dt,
                       **dict(zip(("w_position", "w_heading", "w_controls", "w_rate"),
                                  self.weights, strict=True)),

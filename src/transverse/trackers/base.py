@@ -211,6 +211,12 @@ class Tracker(ABC):
         return q, t0, pose0
 
     # --- errors and domain ---------------------------------------------------------------
+    def bound(self, t) -> np.ndarray:
+        """The position-error bound in force at times t (m), what a run is judged against
+        after its transient (``trajectory.csv``'s ``bound``): the precision, or a wider
+        bound where the tracker's tube grows because the reference demands it."""
+        return np.full(np.shape(t), self.precision)
+
     def errors(self, q, ref_pose) -> tuple[np.ndarray, np.ndarray]:
         """Position error (m) and heading error (rad, wrapped) of the tracked body."""
         tracked = self.vehicle.tracked_pose(np.asarray(q, dtype=float))

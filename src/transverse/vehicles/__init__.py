@@ -3,10 +3,11 @@
 from .base import Vehicle
 from .car import Car
 from .chart import Chart
+from .limits import Limits
 from .trailers import CarTrailers, UnicycleTrailers
 from .unicycle import Unicycle
 
-__all__ = ["Car", "CarTrailers", "Chart", "Unicycle", "UnicycleTrailers", "Vehicle",
+__all__ = ["Car", "CarTrailers", "Chart", "Limits", "Unicycle", "UnicycleTrailers", "Vehicle",
            "make_vehicle"]
 
 VEHICLES = {"unicycle": Unicycle, "car": Car, "unicycle-trailers": UnicycleTrailers,

@@ -18,6 +18,7 @@ from .. import _components as comp
 from .._symbolic import lambdify_matrix
 from .._validate import as_batch
 from ..errors import DomainError, ParameterError
+from .limits import Limits
 
 __all__ = ["Vehicle"]
 
@@ -37,9 +38,12 @@ class Vehicle(ABC):
         column names of ``trajectory.csv``.
     heading_indices : tuple of int
         Configuration components that are absolute headings (rotate with a change of frame).
-    limits : dict
-        Actuator limits by control name (absolute value), e.g. ``{"v": 1.0}``; the plant
-        saturates what it receives to them (:meth:`saturate`).
+    limits : Limits
+        The vehicle's physical limits (speeds, accelerations, steering and hitch angles).
+        Trackers keep their commands within them; the plant saturates a command beyond
+        them (:meth:`saturate`), as a real actuator would.
+    limit_names : tuple of str
+        The :class:`Limits` fields that apply to this kind of vehicle.
     hitches : tuple of float
         The trailers' hitch lengths, tractor first (none for a single body).
     """
@@ -49,21 +53,28 @@ class Vehicle(ABC):
     control_names: tuple[str, ...]
     heading_indices: tuple[int, ...]
     hitches: tuple[float, ...] = ()
+    limit_names: tuple[str, ...]
 
-    def __init__(self, limits: dict[str, float] | None = None) -> None:
-        self.limits = {}
-        for name, value in (limits or {}).items():
-            if name not in self.control_names:
-                raise ParameterError(f"unknown actuator limit {name!r} for a {self.kind}; "
-                                     f"controls are {', '.join(self.control_names)}")
-            if value is None:
-                continue
-            if not np.isfinite(value) or value <= 0:
-                raise ParameterError(f"actuator limit {name} must be a positive number, "
-                                     f"got {value!r}")
-            self.limits[name] = float(value)
-        self._bound = np.array([self.limits.get(c, np.inf) for c in self.control_names])
+    def __init__(self, limits: Limits | None = None, **given: float | None) -> None:
+        """``limits`` (default :meth:`default_limits`) with the ``given`` ones replaced
+        (None keeps the default)."""
+        if limits is None:
+            limits = self.default_limits()
+        elif not isinstance(limits, Limits):
+            raise ParameterError(f"limits must be a Limits object, got {limits!r}")
+        limits = limits.replace(**{k: v for k, v in given.items() if v is not None})
+        extra = sorted(set(limits.as_dict()) - set(self.limit_names))
+        if extra:
+            raise ParameterError(f"limit {extra[0]} does not apply to a {self.kind}; its "
+                                 f"limits are {', '.join(self.limit_names)}")
+        self.limits = limits
+        self._control_rows = limits.control_rows(self.control_names)
         self._B_fn = None
+
+    @classmethod
+    def default_limits(cls) -> Limits:
+        """The limits of the real vehicle this model stands for (see each subclass)."""
+        return Limits()
 
     @property
     def dim(self) -> int:
@@ -124,10 +135,18 @@ class Vehicle(ABC):
         return comp.join(qc)
 
     def saturate(self, w: np.ndarray) -> np.ndarray:
-        """The controls the actuators deliver: ``w`` clipped to :attr:`limits`."""
-        if not self.limits:
+        """The controls the actuators deliver: ``w`` shrunk along itself into the limits'
+        polytope |C w| <= b (a box, or a drive's wheel-speed diamond) where it is outside.
+
+        The plant's model of a saturating actuator, for laws that do not respect the limits
+        (the classical baselines); this library's trackers never command beyond them.
+        """
+        C, b = self._control_rows
+        if not len(b):
             return w
-        return np.clip(w, -self._bound, self._bound)
+        load = np.abs(w @ C.T) / b
+        peak = np.max(load, axis=-1, keepdims=True)
+        return np.where(peak > 1, w / np.maximum(peak, 1), w)
 
     def relative(self, q: np.ndarray, ref_pose: np.ndarray) -> np.ndarray:
         """q_rel: the configuration seen from the reference frame, shape (..., dim).
@@ -197,10 +216,7 @@ class Vehicle(ABC):
 
     def describe(self) -> dict:
         """The vehicle as recorded in ``metrics.json``."""
-        out = {"type": self.kind}
-        if self.limits:
-            out["limits"] = dict(self.limits)
-        return out
+        return {"type": self.kind, "limits": self.limits.as_dict()}
 
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.describe().items() if k != "type")
@@ -218,10 +234,15 @@ def rectangle(centre_x, centre_y, heading, length: float, width: float) -> np.nd
 
 
 def check_angles_below(q: np.ndarray, indices: Sequence[int], names: Sequence[str],
-                       what: str) -> None:
-    """Raise DomainError naming the first |q_i| >= pi/2 among ``indices``."""
+                       what: str, limit: float | None = None) -> None:
+    """Raise DomainError naming the first |q_i| >= pi/2 among ``indices``, or above the
+    vehicle's ``limit`` on those angles."""
     for i, name in zip(indices, names, strict=True):
         bad = np.abs(q[..., i]) >= np.pi / 2
         if np.any(bad):
             value = q[..., i][bad].flat[0]
             raise DomainError(f"{what}: |{name}| = {abs(value):.4g} rad is not below pi/2")
+        if limit is not None and np.any(np.abs(q[..., i]) > limit):
+            value = q[..., i][np.abs(q[..., i]) > limit].flat[0]
+            raise DomainError(f"{what}: |{name}| = {abs(value):.4g} rad is beyond the "
+                              f"vehicle's limit {limit:g} rad")

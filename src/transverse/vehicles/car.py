@@ -10,8 +10,15 @@ from .._validate import positive
 from ..errors import ParameterError
 from .base import Vehicle, check_angles_below, rectangle
 from .chart import Chart
+from .limits import Limits
 
-__all__ = ["Car"]
+__all__ = ["CAR_LIMITS", "SMALL_CAR", "Car"]
+
+CAR_LIMITS = ("max_speed", "max_accel", "max_steer", "max_steer_rate")
+
+#: a real small car's (an electric RC or delivery car): 2 m/s, 2 m/s^2, 0.6 rad of
+#: steering turned at up to 4 rad/s
+SMALL_CAR = Limits(max_speed=2.0, max_accel=2.0, max_steer=0.6, max_steer_rate=4.0)
 
 
 def front_wheel_residual(dq, mid, wheelbase: float):
@@ -32,8 +39,12 @@ class Car(Vehicle):
     ----------
     wheelbase : float
         L, metres.
-    max_speed, max_steer_rate : float, optional
-        Actuator limits on |v| (m/s) and |steer_rate| (rad/s).
+    max_speed, max_accel, max_steer, max_steer_rate : float, optional
+        Limits on |v| (m/s), |v'| (m/s^2), |steer| (rad, below pi/2) and |steer'|
+        (rad/s), replacing those of ``limits``.
+    limits : Limits, optional
+        Default :data:`SMALL_CAR`; ``Limits.unlimited()`` for the kinematic model of the
+        theory.
     width : float
         Track width for drawing and collision checks.
     """
@@ -42,12 +53,21 @@ class Car(Vehicle):
     config_names = ("x", "y", "theta", "steer")
     control_names = ("v", "steer_rate")
     heading_indices = (2,)
+    limit_names = CAR_LIMITS
 
     def __init__(self, wheelbase: float = 0.5, max_speed: float | None = None,
-                 max_steer_rate: float | None = None, width: float = 0.35) -> None:
-        super().__init__({"v": max_speed, "steer_rate": max_steer_rate})
+                 max_steer_rate: float | None = None, width: float = 0.35, *,
+                 max_accel: float | None = None, max_steer: float | None = None,
+                 limits: Limits | None = None) -> None:
+        super().__init__(limits, max_speed=max_speed, max_accel=max_accel,
+                         max_steer=max_steer, max_steer_rate=max_steer_rate)
         self.wheelbase = positive(wheelbase, "wheelbase")
         self.width = positive(width, "width")
+
+    @classmethod
+    def default_limits(cls) -> Limits:
+        """A real small car's (:data:`SMALL_CAR`)."""
+        return SMALL_CAR
 
     def _rhs(self, q, w, xp=comp.ARRAY):
         _, _, th, phi = q
@@ -62,7 +82,8 @@ class Car(Vehicle):
         return np.stack([lateral, front_wheel_residual(dq, mid, self.wheelbase)], axis=-1)
 
     def check_domain(self, q, name="initial configuration"):
-        check_angles_below(np.asarray(q, dtype=float), [3], ["steer"], name)
+        check_angles_below(np.asarray(q, dtype=float), [3], ["steer"], name,
+                           self.limits.max_steer)
 
     def domain_violation(self, q):
         return ~(np.abs(q[..., 3]) < np.pi / 2)

@@ -20,11 +20,17 @@ from .. import _components as comp
 from .._program import Program
 from .._validate import positive
 from ..errors import DomainError, ParameterError
-from .base import Vehicle, rectangle
-from .car import front_wheel_residual
+from .base import Vehicle, check_angles_below, rectangle
+from .car import CAR_LIMITS, SMALL_CAR, front_wheel_residual
 from .chart import Chart
+from .limits import Limits
+from .unicycle import ROBOT_LIMITS, UNICYCLE_LIMITS
 
-__all__ = ["CarTrailers", "UnicycleTrailers", "flat_output_chart"]
+__all__ = ["MAX_HITCH", "CarTrailers", "UnicycleTrailers", "flat_output_chart"]
+
+#: default bound on every hitch angle, rad: well short of a jack-knife (pi/2), which on
+#: a real trailer the drawbar's stops reach first
+MAX_HITCH = 1.0
 
 
 def _hitches(hitches) -> tuple[float, ...]:
@@ -107,15 +113,16 @@ class _Train(Vehicle):
                                  f"{self.n_trailers} trailer(s) has {self.dim}: "
                                  f"{', '.join(self.config_names)}")
         if self._tractor_steer is not None:
-            steer = np.abs(q[..., self._tractor_steer])
-            if np.any(steer >= np.pi / 2):
-                raise DomainError(f"{name}: |steer| = {steer.max():.4g} rad is not below "
-                                  f"pi/2")
+            check_angles_below(q, [self._tractor_steer], ["steer"], name,
+                               self.limits.max_steer)
         beta = np.abs(self.hitch_angles(q))
+        i = int(np.argmax(np.max(beta.reshape(-1, self.n_trailers), axis=0)))
         if np.any(beta >= np.pi / 2):
-            i = int(np.argmax(np.max(beta.reshape(-1, self.n_trailers), axis=0)))
             raise DomainError(f"{name} is jack-knifed: |beta_{i + 1}| = "
                               f"{beta[..., i].max():.4g} rad is not below pi/2")
+        if self.limits.max_hitch is not None and np.any(beta > self.limits.max_hitch):
+            raise DomainError(f"{name}: |beta_{i + 1}| = {beta[..., i].max():.4g} rad is "
+                              f"beyond the hitch limit {self.limits.max_hitch:g} rad")
 
     def constraint_residual(self, t, q):
         """Lateral velocity of every axle midpoint (tractor first), (T-1, ..., N+1)."""
@@ -158,24 +165,37 @@ class UnicycleTrailers(_Train):
     ----------
     hitches : sequence of N floats
         Hitch lengths d_1..d_N, metres (d_i from the axle of body i-1 to the axle of i).
-    max_speed, max_turn_rate : float, optional
-        Actuator limits of the tractor.
+    max_speed, max_accel, max_turn_rate, max_turn_accel, max_hitch : float, optional
+        Limits of the tractor (as :class:`Unicycle`'s) and on every hitch angle, replacing
+        those of ``limits``.
+    limits : Limits, optional
+        Default the MuJoCo robot's, with hitch angles up to :data:`MAX_HITCH`.
     """
 
     kind = "unicycle-trailers"
     control_names = ("v", "omega")
+    limit_names = (*UNICYCLE_LIMITS, "max_hitch")
 
     def __init__(self, hitches: Sequence[float] = (0.6,), max_speed: float | None = None,
                  max_turn_rate: float | None = None, width: float = 0.4,
-                 length: float = 0.5) -> None:
+                 length: float = 0.5, *, max_accel: float | None = None,
+                 max_turn_accel: float | None = None, max_hitch: float | None = None,
+                 limits: Limits | None = None) -> None:
         self.hitches = _hitches(hitches)
         self.config_names = ("x", "y", "theta", *self._trailer_names())
         self.heading_indices = tuple(range(2, 3 + self.n_trailers))
         self._first_trailer = 3
         self._tractor_steer = None
-        super().__init__({"v": max_speed, "omega": max_turn_rate})
+        super().__init__(limits, max_speed=max_speed, max_accel=max_accel,
+                         max_turn_rate=max_turn_rate, max_turn_accel=max_turn_accel,
+                         max_hitch=max_hitch)
         self.width = positive(width, "width")
         self.length = positive(length, "length")
+
+    @classmethod
+    def default_limits(cls) -> Limits:
+        """The MuJoCo robot's, and hitch angles up to :data:`MAX_HITCH`."""
+        return ROBOT_LIMITS.replace(max_hitch=MAX_HITCH)
 
     def _rhs(self, q, w, xp=comp.ARRAY):
         v, om = w
@@ -199,24 +219,37 @@ class CarTrailers(_Train):
         L, metres.
     hitches : sequence of N floats
         Hitch lengths, the first from the car's rear axle.
-    max_speed, max_steer_rate : float, optional
-        Actuator limits.
+    max_speed, max_accel, max_steer, max_steer_rate, max_hitch : float, optional
+        Limits of the car (as :class:`Car`'s) and on every hitch angle, replacing those of
+        ``limits``.
+    limits : Limits, optional
+        Default a small car's, with hitch angles up to :data:`MAX_HITCH`.
     """
 
     kind = "car-trailers"
     control_names = ("v", "steer_rate")
+    limit_names = (*CAR_LIMITS, "max_hitch")
 
     def __init__(self, wheelbase: float = 0.5, hitches: Sequence[float] = (0.6,),
                  max_speed: float | None = None, max_steer_rate: float | None = None,
-                 width: float = 0.35) -> None:
+                 width: float = 0.35, *, max_accel: float | None = None,
+                 max_steer: float | None = None, max_hitch: float | None = None,
+                 limits: Limits | None = None) -> None:
         self.hitches = _hitches(hitches)
         self.wheelbase = positive(wheelbase, "wheelbase")
         self.config_names = ("x", "y", "theta", "steer", *self._trailer_names())
         self.heading_indices = (2, *range(4, 4 + self.n_trailers))
         self._first_trailer = 4
         self._tractor_steer = 3
-        super().__init__({"v": max_speed, "steer_rate": max_steer_rate})
+        super().__init__(limits, max_speed=max_speed, max_accel=max_accel,
+                         max_steer=max_steer, max_steer_rate=max_steer_rate,
+                         max_hitch=max_hitch)
         self.width = positive(width, "width")
+
+    @classmethod
+    def default_limits(cls) -> Limits:
+        """A small car's, and hitch angles up to :data:`MAX_HITCH`."""
+        return SMALL_CAR.replace(max_hitch=MAX_HITCH)
 
     def _rhs(self, q, w, xp=comp.ARRAY):
         v, phi_dot = w

@@ -10,8 +10,19 @@ from .._validate import positive
 from ..errors import ParameterError
 from .base import Vehicle, rectangle
 from .chart import Chart
+from .limits import Limits
 
-__all__ = ["Unicycle"]
+__all__ = ["ROBOT_LIMITS", "UNICYCLE_LIMITS", "Unicycle"]
+
+UNICYCLE_LIMITS = ("max_speed", "max_accel", "max_turn_rate", "max_turn_accel",
+                   "max_wheel_speed", "max_wheel_accel", "wheel_track")
+
+#: the shipped MuJoCo robot's (physics/models/diffdrive.xml; tests/test_limits.py reads
+#: them back from the model): no-load wheel speed 30 rad/s x radius 0.065 m, stall torque
+#: 1 N m per wheel at the rim of 6.9 kg (4.46 m/s^2, here 90 % of it, what the servo
+#: delivers while it also holds the speed), on a 0.4 m track
+ROBOT_LIMITS = Limits(max_speed=1.95, max_turn_rate=9.75, max_wheel_speed=1.95,
+                      max_wheel_accel=4.0, wheel_track=0.4)
 
 
 class Unicycle(Vehicle):
@@ -21,8 +32,12 @@ class Unicycle(Vehicle):
 
     Parameters
     ----------
-    max_speed, max_turn_rate : float, optional
-        Actuator limits on |v| (m/s) and |omega| (rad/s).
+    max_speed, max_accel, max_turn_rate, max_turn_accel : float, optional
+        Limits on |v| (m/s), |v'| (m/s^2), |omega| (rad/s) and |omega'| (rad/s^2),
+        replacing those of ``limits``.
+    limits : Limits, optional
+        Default :meth:`default_limits`, the shipped MuJoCo robot's; ``Limits.unlimited()``
+        for the kinematic model of the theory.
     width, length : float
         Body dimensions in metres, for drawing and collision checks.
     """
@@ -31,12 +46,20 @@ class Unicycle(Vehicle):
     config_names = ("x", "y", "theta")
     control_names = ("v", "omega")
     heading_indices = (2,)
+    limit_names = UNICYCLE_LIMITS
 
     def __init__(self, max_speed: float | None = None, max_turn_rate: float | None = None,
-                 width: float = 0.4, length: float = 0.5) -> None:
-        super().__init__({"v": max_speed, "omega": max_turn_rate})
+                 width: float = 0.4, length: float = 0.5, *, max_accel: float | None = None,
+                 max_turn_accel: float | None = None, limits: Limits | None = None) -> None:
+        super().__init__(limits, max_speed=max_speed, max_accel=max_accel,
+                         max_turn_rate=max_turn_rate, max_turn_accel=max_turn_accel)
         self.width = positive(width, "width")
         self.length = positive(length, "length")
+
+    @classmethod
+    def default_limits(cls) -> Limits:
+        """The shipped MuJoCo differential-drive robot's (:data:`ROBOT_LIMITS`)."""
+        return ROBOT_LIMITS
 
     def _rhs(self, q, w, xp=comp.ARRAY):
         _, _, th = q
