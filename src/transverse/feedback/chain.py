@@ -182,24 +182,31 @@ class ChainLaw(FeedbackLaw):
             jac = [list(comp.split(J[..., i, :])) for i in range(n)]
         return self.components_for(value, jac, x, g0)
 
-    def components_for(self, value, jac, x, g0, f_dot=None) -> list:
+    def components_for(self, value, jac, x, g0, f_dot=None, split: bool = False):
         """(17) for given f(alpha), df/dalpha and, if f also moves in time, df/dt.
 
         A time-varying f_t adds the known -df/dt to x~' and nothing to x1', so (17)
         becomes U_bar = H^-1 [e^{A x1} (K + g0_1 A) e^{-A x1} x~ - g0 + df/dt] and still
         gives z' = K z exactly.
+
+        With ``split``, returns (U_ff, U_fb): U_ff = H^-1 [g0_1 A x~ - g0 + df/dt], the part
+        that carries the reference's and the tube's motion, and U_fb = H^-1 e^{A x1} K z,
+        the feedback; U_ff + s U_fb gives z' = s K z (docs/mathematics.md section 19).
         """
         n = self.n
         x_tilde = [xi - fi for xi, fi in zip(x, value, strict=True)]
         x1 = x[0]
         z = exp_shift_components(-x1, x_tilde)
         Kz = [sum(kij * z[j] for kij, j in row) for row in self._K_rows]
-        rhs = exp_shift_components(x1, Kz)
-        # + g0_1 A x~ - g0; A x~ shifts x~_1..x~_{n-2} down into rows 2..n-1 (0-based)
-        rhs = [rhs[i] - g0[i] + (g0[0] * x_tilde[i - 1] if i >= 2 else 0.0) for i in range(n)]
+        fb = exp_shift_components(x1, Kz)
+        # g0_1 A x~ - g0; A x~ shifts x~_1..x~_{n-2} down into rows 2..n-1 (0-based)
+        ff = [-g0[i] + (g0[0] * x_tilde[i - 1] if i >= 2 else 0.0) for i in range(n)]
         if f_dot is not None:
-            rhs = [r + d for r, d in zip(rhs, f_dot, strict=True)]
-        return solve_chain_components(value, jac, rhs)
+            ff = [r + d for r, d in zip(ff, f_dot, strict=True)]
+        if split:
+            return (solve_chain_components(value, jac, ff),
+                    solve_chain_components(value, jac, fb))
+        return solve_chain_components(value, jac, [a + b for a, b in zip(ff, fb, strict=True)])
 
     def z(self, x, alpha) -> np.ndarray:
         """z = e^{-A x1} (x - f(alpha)), the coordinates in which z' = K z."""

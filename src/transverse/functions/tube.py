@@ -129,6 +129,10 @@ class Tube:
         self._target = (math.exp(A), math.exp(B), 0.0, 0.0)
         self.schedule = None
 
+    def sizing(self, radius: float) -> tuple[float, float]:
+        """(log a, log b) of this tube's shape at position radius ``radius``."""
+        return self._sizing(float(radius))
+
     @property
     def position_radius(self) -> float:
         """The target tube's position radius (m)."""

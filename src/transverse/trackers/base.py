@@ -22,8 +22,9 @@ import numpy as np
 
 from .. import _components as comp
 from .._validate import as_batch, check_finite, positive
-from ..errors import NonFiniteError, ParameterError, ShapeError
+from ..errors import DomainError, NonFiniteError, ParameterError, ShapeError
 from ..vehicles import Vehicle
+from .bounded import Rows, toward
 from .sampling import predict_pose, reference_arrays
 
 __all__ = ["Tracker"]
@@ -54,6 +55,8 @@ class Tracker(ABC):
     name: str
     n_angles: int
     sampled_only: ClassVar[bool] = False
+    #: the control rate the tracker is designed for (Hz), None if it has none
+    rate: float | None = None
     #: the factory behind :meth:`for_vehicle`, registered by ``trackers/factory.py``: it
     #: knows which tracker fits which vehicle, the interface does not
     _factory: ClassVar[Callable[..., Tracker] | None] = None
@@ -128,7 +131,16 @@ class Tracker(ABC):
                 and q.dtype == np.float64 and math.isfinite(sum(q.tolist()))):
             q = as_batch(q, self.vehicle.dim, "configuration q")  # the full check
         pose, twist = reference_arrays(ref)
-        return self.sample(t, q, pose, twist, None if hold is None else positive(hold, "hold"))
+        inside = np.asarray(self.in_domain(q, pose)).reshape(-1)
+        if not inside.all():
+            bad = q.reshape(-1, self.vehicle.dim)[~inside][0]
+            raise DomainError(f"configuration q = {bad.tolist()} is outside the {self.name} "
+                              f"tracker's domain relative to the reference (a heading error "
+                              f"of pi/2 or more for a chart)")
+        w = self.sample(t, q, pose, twist, None if hold is None else positive(hold, "hold"))
+        if not math.isfinite(sum(w.reshape(-1).tolist())):
+            raise NonFiniteError(f"the law gave non-finite controls {w.tolist()} at t = {t}")
+        return w
 
     def sample(self, t: float, q: np.ndarray, pose: np.ndarray, twist: np.ndarray,
                hold: float | None = None) -> np.ndarray:
@@ -143,9 +155,11 @@ class Tracker(ABC):
         else:
             dt = t - self._last_t
             if dt < 0:
-                raise ParameterError(f"step time {t} is before the previous step's "
-                                     f"{self._last_t}")
+                raise ParameterError(f"step time t = {t!r} is before the previous step's "
+                                     f"{self._last_t!r}: time must not go back")
             self.alpha = self.alpha + self._alpha_dot * dt
+        period = (dt if self._last_t is not None and dt > 0
+                  else hold or (1.0 / self.rate if self.rate else None))
         if (q.ndim > 1 or self.alpha.ndim > 1) and self.alpha.shape[:-1] != q.shape[:-1]:
             raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
                              f"{self.alpha.shape[:-1]}; call reset() between runs")
@@ -153,15 +167,52 @@ class Tracker(ABC):
             w, self._alpha_dot = self.evaluate(t, q, self.alpha, pose, twist)
         else:
             w, self._alpha_dot = self.held_controls(t, q, self.alpha, pose, twist, hold)
+        w = self.deliverable(w, period)
         self._last_t = t
+        self._last_w = w
         return w
+
+    def deliverable(self, w: np.ndarray, period: float | None) -> np.ndarray:
+        """The command to send: ``w`` within the controls' limits and, against the previous
+        command (the vehicle at rest before the first), within the accelerations' limits
+        over ``period`` seconds.
+
+        A transverse tracker's ``w`` is within the controls' limits already (by design);
+        a classical law's is clipped into them here (the plant's :meth:`Vehicle.saturate`).
+        Where the change from the previous command is beyond an acceleration limit, the
+        command moves from a point that keeps every limit (the previous command slowed as
+        much as the accelerations allow) towards ``w`` as far as they allow
+        (:func:`~.bounded.toward`).
+        """
+        veh = self.vehicle
+        w = veh.saturate(w)
+        Ca, ba = veh.limits.rate_rows(veh.control_names)
+        if not len(ba) or period is None:
+            return w
+        prev = self._last_w if self._last_w is not None else np.zeros_like(w)
+        C, b = veh.limits.control_rows(veh.control_names)
+        change = prev @ Ca.T
+        step = ba * period
+        batch = change.shape[:-1]
+        rows = Rows(np.concatenate([C, Ca]),
+                    np.concatenate([np.broadcast_to(-b, (*batch, len(b))), change - step], -1),
+                    np.concatenate([np.broadcast_to(b, (*batch, len(b))), change + step], -1),
+                    ())
+        if np.all(rows.holds(w)):
+            return w
+        # the previous command, slowed by the most the accelerations allow in one period
+        # (a control with no rate limit can stop at once)
+        with np.errstate(divide="ignore"):
+            slow = np.minimum(1.0, np.min(step / np.abs(change), axis=-1, initial=np.inf))
+        safe = np.where(np.any(Ca != 0, axis=0), (1.0 - slow)[..., None] * prev, 0.0)
+        return toward(safe, w, rows)
 
     def held_controls(self, t, q, alpha, pose, twist, hold: float):
         """Controls to hold over [t, t + hold] and the angle rate to advance alpha with.
 
         The explicit midpoint rule on the closed loop: the controls of time t predict the
         vehicle (an Euler step of its own kinematics, from the configuration q in the world
-        frame, with the controls its actuators deliver), the angles and the reference (its
+        frame, with the command :meth:`deliverable` would send), the angles and the reference (its
         body twist held) half a period ahead, and the controls and angle rate there are the
         ones returned. The sampled loop then follows the continuous one to second order in
         the period instead of first, which is what keeps a car's fast angles on track at
@@ -170,7 +221,7 @@ class Tracker(ABC):
         w0, rate0 = self.evaluate(t, q, alpha, pose, twist)
         h = 0.5 * hold
         veh = self.vehicle
-        q_mid = q + h * veh.rhs(q, veh.saturate(w0))
+        q_mid = q + h * veh.rhs(q, self.deliverable(w0, hold))
         return self.evaluate(t + h, q_mid, alpha + rate0 * h, predict_pose(pose, twist, h),
                              twist)
 
@@ -178,6 +229,7 @@ class Tracker(ABC):
         """Forget the controller's state; the next :meth:`step` starts from ``alpha``."""
         self.alpha = None if alpha is None else as_batch(alpha, self.n_angles, "alpha").copy()
         self._last_t = None
+        self._last_w = None
         self._alpha_dot = None
 
     def start(self, t: float, q, ref_pose) -> None:  # noqa: B027 (a hook: most need none)

@@ -36,8 +36,8 @@ from .transverse import TransverseTracker, angle_bound, check_fraction
 __all__ = ["ChartTracker", "chart_controls"]
 
 
-def chart_controls(law: ChainLaw, x, N, g0, value, jac, size, exponents) -> list:
-    """Law (17) in a chart, on components: the vehicle's controls and the angle rates.
+def chart_controls(law: ChainLaw, x, N, g0, value, jac, size, exponents) -> tuple[list, list]:
+    """Law (17) in a chart, on components, split into feedforward and feedback.
 
     Parameters
     ----------
@@ -55,10 +55,11 @@ def chart_controls(law: ChainLaw, x, N, g0, value, jac, size, exponents) -> list
 
     Returns
     -------
-    list
-        [w_1, w_2, alpha_dot_3, ..., alpha_dot_n]. f_t = D(a, b) f and its known
-        df/dt = f (p a'/a + q b'/b) enter (17) as in ``ChainLaw.components_for``, so that
-        z' = K z holds exactly while the tube moves.
+    (ff, fb) : two lists [w_1, w_2, alpha_dot_3, ..., alpha_dot_n]
+        The vehicle's controls and the angle rates: ff carries the reference's motion and
+        the tube's, fb = the feedback; ff + s fb gives z' = s K z (``ChainLaw.components_for``
+        with ``split``). f_t = D(a, b) f and its known df/dt = f (p a'/a + q b'/b) enter
+        (17) there, so that this holds exactly while the tube moves.
     """
     a, b, rate_a, rate_b = size
     p, q = exponents
@@ -68,10 +69,14 @@ def chart_controls(law: ChainLaw, x, N, g0, value, jac, size, exponents) -> list
     f_dot = None  # a fixed tube: no df/dt term
     if not is_fixed(rate_a, rate_b):
         f_dot = [v * (pk * rate_a + qk * rate_b) for v, pk, qk in zip(f, p, q, strict=True)]
-    u1, u2, *alpha_dot = law.components_for(f, df, x, g0, f_dot)
     n11, n12, n21, n22 = N
     det = n11 * n22 - n12 * n21
-    return [(n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det, *alpha_dot]
+
+    def controls(u1, u2, *alpha_dot):
+        return [(n22 * u1 - n12 * u2) / det, (n11 * u2 - n21 * u1) / det, *alpha_dot]
+
+    ff, fb = law.components_for(f, df, x, g0, f_dot, split=True)
+    return controls(*ff), controls(*fb)
 
 
 _KERNELS: dict[tuple, Callable | None] = {}
@@ -81,7 +86,8 @@ def chart_kernel(chart: Chart, unit: ChainTransverseFunction, law: ChainLaw
                  ) -> Callable | None:
     """:func:`chart_controls` compiled for one robot on Python floats, or None.
 
-    ``fn(q_rel, (a_r, b_r, omega_r), alpha, (a, b, a'/a, b'/b)) -> [w_1, w_2, *alpha_dot]``,
+    ``fn(q_rel, (a_r, b_r, omega_r), alpha, (a, b, a'/a, b'/b)) -> [*ff, *fb]``, each
+    [w_1, w_2, *alpha_dot],
     traced from :func:`chart_controls` with the chart's and the unit function's exact
     expressions. None for more than two angles, where law (17) solves its angle rates
     numerically (``solve_chain_components``). Cached per chart, function and gain.
@@ -96,12 +102,17 @@ def chart_kernel(chart: Chart, unit: ChainTransverseFunction, law: ChainLaw
         x, N, g0 = chart.symbolic_terms(twist)
         f, angles = unit.symbolic()
         jac = f.jacobian(sp.Matrix(angles))
-        outputs = chart_controls(law, x, N, g0, list(f),
-                                 [[jac[i, j] for j in range(k)] for i in range(chart.n)],
-                                 size, dilation_exponents(chart.n))
+        ff, fb = chart_controls(law, x, N, g0, list(f),
+                                [[jac[i, j] for j in range(k)] for i in range(chart.n)],
+                                size, dilation_exponents(chart.n))
+        outputs = [*ff, *fb]
         _KERNELS[key] = compile_floats([chart.symbols, twist, angles, size], outputs,
                                        chart.program)
     return _KERNELS[key]
+
+
+#: share of a vehicle's steering or hitch limit the tube may use by default
+TUBE_SHARE_OF_ANGLE_LIMIT = 0.8
 
 
 class ChartTracker(TransverseTracker):
@@ -112,7 +123,8 @@ class ChartTracker(TransverseTracker):
     vehicle : Vehicle
     chart : Chart
         From the vehicle's configuration relative to the reference to a (2, n) chain.
-    precision, gain, tube_fraction, heading_bound, steer_bound, funnel_rate, first_tube
+    precision, gain, tube_fraction, heading_bound, steer_bound, funnel_rate, first_tube,
+    rate, max_angle_step
         See :func:`~transverse.trackers.factory.tracker_for_vehicle`. The function is
         Prop. 2's with both chain dilations (eps, eta) chosen so that the tube's position
         radius is ``tube_fraction * precision`` and it is as wide as the angle bounds allow
@@ -122,8 +134,10 @@ class ChartTracker(TransverseTracker):
     def __init__(self, vehicle: Vehicle, chart: Chart, precision: float, *, gain: float = 1.0,
                  tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
                  steer_bound: float | None = None, funnel_rate: float | None = 0.5,
-                 first_tube: float | None = None) -> None:
+                 first_tube: float | None = None, rate: float | None = None,
+                 max_angle_step: float | None = None) -> None:
         self.vehicle = vehicle
+        self._design(rate, max_angle_step)
         self.chart = chart
         self.name = f"{vehicle.kind}-{chart.name}"
         self.precision = positive(precision, "precision")
@@ -133,8 +147,15 @@ class ChartTracker(TransverseTracker):
         if steer_bound is not None and "steer" not in chart.limits:
             raise ParameterError(f"steer_bound applies to a car, not a {vehicle.kind}")
         for name in chart.limits:  # the steering of a car, the last hitch of a train
-            self.bounds[name] = angle_bound(steer_bound if name == "steer" else None,
-                                            f"{name}_bound")
+            given = steer_bound if name == "steer" else None
+            limit = vehicle.limits.max_steer if name == "steer" else vehicle.limits.max_hitch
+            if given is None and limit is not None:
+                # the tube keeps clear of the vehicle's own limit: the feedback needs room
+                given = min(np.pi / 4, TUBE_SHARE_OF_ANGLE_LIMIT * limit)
+            self.bounds[name] = angle_bound(given, f"{name}_bound")
+            if limit is not None and self.bounds[name] > limit:
+                raise ParameterError(f"{name}_bound {self.bounds[name]:g} rad is beyond the "
+                                     f"vehicle's limit {limit:g} rad")
         unit = chain_transverse_function(chart.n, 1.0)
         limits = tuple(chart.limit_component(name, b) for name, b in self.bounds.items())
 
@@ -176,21 +197,27 @@ class ChartTracker(TransverseTracker):
         return self.tube.first_tube
 
     # --- the law -------------------------------------------------------------------------
-    def evaluate(self, t, q, alpha, pose, twist):
-        size = self.tube.size(t)
+    def split_sized(self, size, q, alpha, pose, twist):
         if (q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and type(size[0]) is float
                 and self._kernel is not None):
-            out = self._evaluate_floats(q, alpha, pose, twist, size)
+            out = self._split_floats(q, alpha, pose, twist, size)
             if out is not None:
                 return out
         q_rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
         x, N, g0 = self.chart.terms(q_rel, comp.split(twist))
         value, jac = self._unit.components(comp.split(alpha))
-        w1, w2, *alpha_dot = chart_controls(self.law, x, N, g0, value, jac, size,
-                                            self._exponents)
-        return comp.join((w1, w2)), comp.join(alpha_dot)
+        ff, fb = chart_controls(self.law, x, N, g0, value, jac, size, self._exponents)
+        return comp.join(ff), comp.join(fb)
 
-    def _evaluate_floats(self, q, alpha, pose, twist, size):
+    def on_tube(self, alpha, size, guess=None) -> np.ndarray:
+        """The configuration relative to the reference where z = 0: Phi(q_rel) = f(alpha)
+        (:meth:`Chart.inverse`, from ``guess`` if given)."""
+        a, b = size[0], size[1]
+        x = self._unit.value(np.asarray(alpha, dtype=float)) * comp.join(
+            dilation_scale(a, b, self._exponents))
+        return self.chart.inverse(x, guess)
+
+    def _split_floats(self, q, alpha, pose, twist, size):
         """The compiled path for one robot on Python floats, or None where it raises (a
         float overflow or a division by zero, which the array path turns into inf/nan)."""
         q_rel = self.vehicle.relative_components(q.tolist(), pose.tolist(), comp.FLOAT)
@@ -199,7 +226,8 @@ class ChartTracker(TransverseTracker):
         except (ArithmeticError, ValueError):
             return None
         out = np.array(out)
-        return out[:2], out[2:]
+        half = len(out) // 2
+        return out[:half], out[half:]
 
     # --- the initial angles --------------------------------------------------------------
     def _cost_data(self, q, ref_pose):

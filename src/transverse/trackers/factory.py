@@ -18,7 +18,8 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
                         chart: str | None = None, gain: float = 1.0,
                         tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
                         steer_bound: float | None = None, funnel_rate: float | None = 0.5,
-                        first_tube: float | None = None,
+                        first_tube: float | None = None, rate: float | None = None,
+                        max_angle_step: float | None = None,
                         **vehicle_params) -> TransverseTracker:
     """The transverse tracker for a vehicle, given the precision wanted.
 
@@ -41,7 +42,8 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
         Smaller means less heading oscillation and more speed; it sets the second
         dilation eta of the transverse function.
     steer_bound : float, optional
-        Car only: the largest steering angle in the tube (default pi/4).
+        Car only: the largest steering angle in the tube (default pi/4, or 0.8 of the
+        car's max_steer if smaller); a bound on the tube, not a vehicle limit.
     funnel_rate : float or None
         Chart trackers: the first tube is sized to the initial error and shrinks to
         the precision at this rate (1/s), which keeps the transient's controls near
@@ -54,6 +56,16 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
         their steady state in a wide tube, where the reference's motion costs less
         (measured on a unicycle with 2 trailers: the 1 kHz loop holds from 12 of 12
         starts, against 5 with 1).
+    rate : float, optional
+        The control rate the tracker is designed for, Hz (default 100): the angles move
+        at most ``max_angle_step`` per sample, and a bounded angle (steering, hitch) nears
+        its limit at most geometrically over one period (docs/mathematics.md section 19).
+    max_angle_step : float, optional
+        Largest change of the torus angles per control sample, rad (default 0.4).
+
+    The tracker's commands stay within the vehicle's limits (``vehicle.limits``) by
+    design: the feedback's share is scaled down where a limit would be broken, which
+    keeps z' = s K z with s in (0, 1] (:meth:`TransverseTracker.bounded`).
     """
     if isinstance(vehicle, str):
         vehicle = make_vehicle(vehicle, **vehicle_params)
@@ -73,12 +85,13 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
         if steer_bound is not None:
             raise ParameterError("steer_bound applies to a car")
         return SE2Tracker(vehicle, precision, gain=gain, tube_fraction=tube_fraction,
-                          heading_bound=heading_bound)
+                          heading_bound=heading_bound, rate=rate,
+                          max_angle_step=max_angle_step)
     return ChartTracker(vehicle, vehicle.chart() if chart is None else vehicle.chart(chart),
                         precision, gain=gain,
                         tube_fraction=tube_fraction, heading_bound=heading_bound,
                         steer_bound=steer_bound, funnel_rate=funnel_rate,
-                        first_tube=first_tube)
+                        first_tube=first_tube, rate=rate, max_angle_step=max_angle_step)
 
 
 Tracker._factory = tracker_for_vehicle

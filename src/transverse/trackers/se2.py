@@ -51,8 +51,9 @@ def se2_error(rel, alpha, a, b, xp: comp.Backend = comp.ARRAY):
     return z, (dfx, dfy, dfth), (cp, sp_, cf, sf)
 
 
-def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY) -> list:
-    """The SE(2) law on components: [v, omega, alpha_dot].
+def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY
+                 ) -> tuple[list, list]:
+    """The SE(2) law on components, split: (ff, fb), each [v, omega, alpha_dot].
 
     Parameters
     ----------
@@ -65,27 +66,37 @@ def se2_controls(rel, alpha, twist, size, gain, xp: comp.Backend = comp.ARRAY) -
         The tube's dilations at t and their logarithmic rates (:meth:`Tube.size`).
     gain : float
         k1 = k2.
+
+    Returns
+    -------
+    (ff, fb)
+        ff = A^-1 (Ad_{g~^-1} xi_r + f^-1 df/dt) carries the reference's and the tube's
+        motion, fb = A^-1 Ad_{g~^-1} lambda(z) the feedback; ff + s fb gives
+        z_p' = -s k1 z_p and z_theta' = -s k2 z_theta (docs/mathematics.md section 19).
     """
     a, b, rate_a, rate_b = size
     (zx, zy, zth), (dfx, dfy, dfth), (cp, sp_, cf, sf) = se2_error(rel, alpha, a, b, xp)
     px, py, _ = rel
     a_r, b_r, om_r = twist
     k = gain
-    # xi_r + lambda(z), lambda = (-k1 z_p + k2 z_theta J z_p, -k2 z_theta)
-    ux = a_r - k * zx - k * zth * zy
-    uy = b_r - k * zy + k * zth * zx
-    om = om_r - k * zth
-    # Ad_{g~^-1}(u, om) = (R(p_theta)^T (u + om J p), om)
-    ux, uy = ux - om * py, uy + om * px
-    r1, r2 = cp * ux + sp_ * uy, cp * uy - sp_ * ux
-    if not is_fixed(rate_a, rate_b):
-        # + f^-1 df/dt = (R(-f_theta) (f_x, f_y)_t, f_theta_t): the tube's own motion
-        tx, ty, tth = se2_time_derivative(alpha, a, b, rate_a, rate_b, xp)
-        r1, r2, om = r1 + cf * tx + sf * ty, r2 + cf * ty - sf * tx, om + tth
     # A(alpha) = [[1, 0, -w1], [0, 0, -w2], [0, 1, -w3]], w = f^-1 df/dalpha
     w1, w2 = cf * dfx + sf * dfy, cf * dfy - sf * dfx
-    alpha_dot = -r2 / w2
-    return [r1 + w1 * alpha_dot, om + dfth * alpha_dot, alpha_dot]
+
+    def solve(ux, uy, om, tube):
+        # Ad_{g~^-1}(u, om) = (R(p_theta)^T (u + om J p), om)
+        ux, uy = ux - om * py, uy + om * px
+        r1, r2 = cp * ux + sp_ * uy, cp * uy - sp_ * ux
+        if tube:
+            # + f^-1 df/dt = (R(-f_theta) (f_x, f_y)_t, f_theta_t): the tube's own motion
+            tx, ty, tth = se2_time_derivative(alpha, a, b, rate_a, rate_b, xp)
+            r1, r2, om = r1 + cf * tx + sf * ty, r2 + cf * ty - sf * tx, om + tth
+        alpha_dot = -r2 / w2
+        return [r1 + w1 * alpha_dot, om + dfth * alpha_dot, alpha_dot]
+
+    # xi_r, and lambda(z) = (-k1 z_p + k2 z_theta J z_p, -k2 z_theta)
+    ff = solve(a_r, b_r, om_r, not is_fixed(rate_a, rate_b))
+    fb = solve(-k * zx - k * zth * zy, -k * zy + k * zth * zx, -k * zth, False)
+    return ff, fb
 
 
 _KERNELS: dict[tuple, Callable] = {}
@@ -94,7 +105,7 @@ _KERNELS: dict[tuple, Callable] = {}
 def se2_kernel(vehicle: Vehicle, gain: float) -> Callable:
     """:func:`se2_controls` compiled for one robot on Python floats, cached per gain:
     ``fn((x, y, theta), (x_r, y_r, theta_r), (a_r, b_r, omega_r), (alpha,),
-    (a, b, a'/a, b'/b)) -> [v, omega, alpha_dot]``."""
+    (a, b, a'/a, b'/b)) -> [*ff, *fb]``, each [v, omega, alpha_dot]."""
     key = (vehicle.kind, gain)
     if key not in _KERNELS:
         q = sp.symbols("x y theta", real=True)
@@ -103,8 +114,8 @@ def se2_kernel(vehicle: Vehicle, gain: float) -> Callable:
         alpha = sp.Symbol("alpha", real=True)
         size = sp.symbols("tube_a tube_b tube_rate_a tube_rate_b", real=True)
         rel = vehicle.relative_components(q, pose, comp.SYMBOLIC)
-        outputs = se2_controls(rel, alpha, twist, size, gain, comp.SYMBOLIC)
-        _KERNELS[key] = compile_floats([q, pose, twist, [alpha], size], outputs)
+        ff, fb = se2_controls(rel, alpha, twist, size, gain, comp.SYMBOLIC)
+        _KERNELS[key] = compile_floats([q, pose, twist, [alpha], size], [*ff, *fb])
     return _KERNELS[key]
 
 
@@ -123,12 +134,16 @@ class SE2Tracker(TransverseTracker):
         as the chart trackers' does (:meth:`Tube.start`); default None, a fixed tube.
     first_tube : float
         With a funnel: the first tube is at least this many times the target.
+    rate, max_angle_step : float, optional
+        See :func:`~transverse.trackers.factory.tracker_for_vehicle`.
     """
 
     def __init__(self, vehicle: Vehicle, precision: float, *, gain: float = 1.0,
                  tube_fraction: float = 0.9, heading_bound: float = np.pi / 4,
-                 funnel_rate: float | None = None, first_tube: float = 1.0) -> None:
+                 funnel_rate: float | None = None, first_tube: float = 1.0,
+                 rate: float | None = None, max_angle_step: float | None = None) -> None:
         self.vehicle = vehicle
+        self._design(rate, max_angle_step)
         self.name = "unicycle-se2"
         self.precision = positive(precision, "precision")
         self.gain = positive(gain, "gain")
@@ -154,8 +169,7 @@ class SE2Tracker(TransverseTracker):
         """The compiled one-robot law (:func:`se2_kernel`), built on first use."""
         return se2_kernel(self.vehicle, self.gain)
 
-    def evaluate(self, t, q, alpha, pose, twist):
-        size = self.tube.size(t)
+    def split_sized(self, size, q, alpha, pose, twist):
         if q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and type(size[0]) is float:
             try:
                 out = self._kernel(q.tolist(), pose.tolist(), twist.tolist(), alpha.tolist(),
@@ -164,11 +178,16 @@ class SE2Tracker(TransverseTracker):
                 pass  # an overflow or a division by zero: the array path gives inf / nan
             else:
                 out = np.array(out)
-                return out[:2], out[2:]
+                return out[:3], out[3:]
         rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
-        v, om, alpha_dot = se2_controls(rel, comp.split(alpha)[0], comp.split(twist), size,
-                                        self.gain)
-        return comp.join((v, om)), comp.join((alpha_dot,))
+        ff, fb = se2_controls(rel, comp.split(alpha)[0], comp.split(twist), size, self.gain)
+        return comp.join(ff), comp.join(fb)
+
+    def on_tube(self, alpha, size, guess=None) -> np.ndarray:
+        """The configuration relative to the reference where z = 0: g~ = f(alpha)."""
+        a, b = size[0], size[1]
+        fx, fy, fth, _, _, _ = se2_components(np.asarray(alpha, dtype=float)[..., 0], a, b)
+        return np.stack(np.broadcast_arrays(fx, fy, fth), axis=-1)
 
     def z(self, t, q, alpha, ref_pose) -> np.ndarray:
         """z = g~ f(alpha)^-1 as (..., 3): (z_x, z_y, z_theta), z_theta wrapped.

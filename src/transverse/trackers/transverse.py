@@ -5,10 +5,14 @@ initial error.
 
 from __future__ import annotations
 
+import math
 from abc import abstractmethod
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from .. import _components as comp
 from .._validate import positive
 from ..errors import ParameterError
 from ..functions.base import TransverseFunction
@@ -16,8 +20,41 @@ from ..functions.torus import batched_argmin
 from ..functions.tube import Tube
 from . import lookahead
 from .base import Tracker
+from .bounded import Rows, bounded_controls
 
-__all__ = ["TransverseTracker", "angle_bound", "check_fraction"]
+__all__ = ["BoundedStep", "TransverseTracker", "angle_bound", "check_fraction"]
+
+#: default largest angle step per control sample, rad: the held angle rate then moves the
+#: tube's point by a small arc per hold (16 samples per oscillation at the bound)
+MAX_ANGLE_STEP = 0.4
+
+#: default design control rate, Hz: a real robot's loop
+DEFAULT_RATE = 100.0
+
+
+@dataclass(frozen=True)
+class BoundedStep:
+    """The law's output at one time, as :meth:`TransverseTracker.bounded` designs it.
+
+    Attributes
+    ----------
+    controls : (..., m) array
+        The vehicle's controls, within its limits.
+    alpha_dot : (..., n_angles) array
+        The angles' rates, within ``max_angle_step * rate``.
+    scale : (...) array
+        The feedback's scale s in [0, 1]: z' = s K z holds exactly where s >= 0. Where the
+        reference's motion alone breaks a limit it is -sigma, the factor by which the
+        whole law was shrunk.
+    feedforward, feedback : (..., m + n_angles) arrays
+        The two parts of the unbounded law u_ff and u_fb (u = u_ff + u_fb).
+    """
+
+    controls: np.ndarray
+    alpha_dot: np.ndarray
+    scale: np.ndarray
+    feedforward: np.ndarray
+    feedback: np.ndarray
 
 #: coarse grid of the initial angles' search, points per axis by number of angles; a
 #: compass search polishes each robot's two best grid minima
@@ -47,6 +84,94 @@ class TransverseTracker(Tracker):
     eta: float
     gain: float
     tube_fraction: float
+    rate: float
+    max_angle_step: float
+
+    def _design(self, rate, max_angle_step) -> None:
+        """Set the sampled loop's design inputs (both positive)."""
+        self.rate = positive(DEFAULT_RATE if rate is None else rate, "rate")
+        self.max_angle_step = positive(MAX_ANGLE_STEP if max_angle_step is None
+                                       else max_angle_step, "max_angle_step")
+
+    # --- the law within the limits -------------------------------------------------------
+    def split(self, t, q, alpha, pose, twist) -> tuple[np.ndarray, np.ndarray]:
+        """The unbounded law's two parts (u_ff, u_fb), each (..., m + n_angles) =
+        (controls, angle rates): u_ff carries the reference's and the tube's motion, u_fb
+        the feedback (docs/mathematics.md section 19). No input checks."""
+        return self.split_sized(self.tube.size(t), q, alpha, pose, twist)
+
+    @abstractmethod
+    def split_sized(self, size, q, alpha, pose, twist) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`split` for a tube of the given size (a, b, a'/a, b'/b)."""
+
+    @abstractmethod
+    def on_tube(self, alpha, size, guess=None) -> np.ndarray:
+        """The configuration relative to the reference (..., dim) at which z = 0 for the
+        angles alpha (..., n_angles) and a fixed tube of dilations ``size[:2]`` (``guess``:
+        a nearby one, for a solver that needs a start)."""
+
+    def sizing(self, radius: float) -> tuple[float, float]:
+        """The dilations (a, b) of this tracker's tube of position radius ``radius``."""
+        A, B = self.tube.sizing(radius)
+        return math.exp(A), math.exp(B)
+
+    def evaluate(self, t, q, alpha, pose, twist):
+        """The law within the vehicle's limits (:meth:`bounded`): controls and angle rates."""
+        ff, fb = self.split(t, q, alpha, pose, twist)
+        u, _ = bounded_controls(ff, fb, self.limit_rows(q))
+        m = self.vehicle.n_controls
+        return u[..., :m], u[..., m:]
+
+    def bounded(self, t, q, alpha, ref) -> BoundedStep:
+        """The law's output with the feedback's scale: u = u_ff + s u_fb with the largest
+        s <= 1 that keeps the vehicle's limits (:func:`~.bounded.bounded_controls`)."""
+        from .sampling import reference_arrays
+
+        pose, twist = reference_arrays(ref)
+        q = np.asarray(q, dtype=float)
+        ff, fb = self.split(np.asarray(t, dtype=float), q, np.asarray(alpha, dtype=float),
+                            pose, twist)
+        u, s = bounded_controls(ff, fb, self.limit_rows(q))
+        m = self.vehicle.n_controls
+        return BoundedStep(u[..., :m], u[..., m:], s, ff, fb)
+
+    @cached_property
+    def _fixed_rows(self) -> Rows:
+        """The limits that do not depend on the state: the controls' polytope and the angle
+        rates' bound, as rows on u = (controls, angle rates)."""
+        veh = self.vehicle
+        m, k = veh.n_controls, self.n_angles
+        C, b = veh.limits.control_rows(veh.control_names)
+        top = self.max_angle_step * self.rate
+        rows = np.zeros((len(b) + k, m + k))
+        rows[:len(b), :m] = C
+        rows[len(b):, m:] = np.eye(k)
+        bound = np.concatenate([b, np.full(k, top)])
+        names = (*(f"controls {i}" for i in range(len(b))),
+                 *(f"alpha_dot_{i + 1}" for i in range(k)))
+        return Rows(rows, -bound, bound, names)
+
+    def limit_rows(self, q) -> Rows:
+        """Every limit at configuration q as rows on u = (controls, angle rates).
+
+        The controls' polytope and the angle rates' bound, and the vehicle's bounded angles
+        (steering, hitches) over one control period 1 / rate: |beta + h beta'| <= max,
+        with beta' = H B(q) w (a barrier: an angle nears its bound at most geometrically,
+        never past it). Rows hold at u = 0 wherever the angles are within their bounds.
+        """
+        H, bound, names = self.vehicle.angle_limits()
+        fixed = self._fixed_rows
+        if not len(bound):
+            return fixed
+        q = np.asarray(q, dtype=float)
+        h = 1.0 / self.rate
+        rates = self.vehicle.angle_rates(q)  # (..., r, m)
+        k = self.n_angles
+        C = np.concatenate([h * rates, np.zeros((*rates.shape[:-1], k))], axis=-1)
+        beta = comp.wrap_angle(q @ H.T)
+        lo = np.minimum(-bound - beta, 0.0)
+        hi = np.maximum(bound - beta, 0.0)
+        return fixed + Rows(C, lo, hi, names)
 
     def start(self, t, q, ref_pose) -> None:
         """Begin a run: the tube's first size fits the initial position error (its funnel,
@@ -57,6 +182,15 @@ class TransverseTracker(Tracker):
     def reset(self, alpha=None) -> None:
         super().reset(alpha)
         self.tube.reset()
+
+    def feasibility(self, reference, *, duration: float | None = None,
+                    t0: float | None = None):
+        """The precision this tracker can hold within its vehicle's limits at each time of
+        ``reference``, stated before running
+        (:func:`~transverse.trackers.feasibility.feasibility`)."""
+        from .feasibility import feasibility
+
+        return feasibility(self, reference, duration=duration, t0=t0)
 
     # --- the initial angles --------------------------------------------------------------
     def initial_alpha(self, q, ref_pose) -> np.ndarray:

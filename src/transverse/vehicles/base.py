@@ -148,6 +148,19 @@ class Vehicle(ABC):
         peak = np.max(load, axis=-1, keepdims=True)
         return np.where(peak > 1, w / np.maximum(peak, 1), w)
 
+    def angle_limits(self) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+        """The configuration's bounded angles (a steering angle, hitch angles) as
+        (H, bound, names): |H q| <= bound, H of shape (r, dim). None by default."""
+        return np.zeros((0, self.dim)), np.zeros(0), ()
+
+    def angle_rates(self, q: np.ndarray) -> np.ndarray:
+        """H B(q), shape (..., r, m): the bounded angles' rates per unit of each control
+        (q' = B(q) w is linear in w, so column j is H q' at w = e_j)."""
+        H, _, _ = self.angle_limits()
+        q = np.asarray(q, dtype=float)
+        cols = [self.rhs(q, np.eye(self.n_controls)[j]) @ H.T for j in range(self.n_controls)]
+        return np.stack(cols, axis=-1)
+
     def relative(self, q: np.ndarray, ref_pose: np.ndarray) -> np.ndarray:
         """q_rel: the configuration seen from the reference frame, shape (..., dim).
 

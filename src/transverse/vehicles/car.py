@@ -88,6 +88,12 @@ class Car(Vehicle):
     def domain_violation(self, q):
         return ~(np.abs(q[..., 3]) < np.pi / 2)
 
+    def angle_limits(self):
+        """The steering angle, |steer| <= max_steer (if the car has that limit)."""
+        if self.limits.max_steer is None:
+            return super().angle_limits()
+        return np.eye(4)[3:], np.array([self.limits.max_steer]), ("max_steer",)
+
     def outlines(self, q):
         x, y, th, phi = (q[..., i] for i in range(4))
         L, W = self.wheelbase, self.width

@@ -146,6 +146,30 @@ class Chart:
         q_rel = as_batch(q_rel, self.vehicle.dim, "relative configuration")
         return self._jac(*np.moveaxis(q_rel, -1, 0))
 
+    def inverse(self, x, guess=None, iterations: int = 40) -> np.ndarray:
+        """q_rel with Phi(q_rel) = x, shape (..., dim): Newton's method from ``guess``
+        (default q_rel = 0, the reference's own configuration), for chain states near the
+        origin such as a tube's.
+
+        Raises DomainError where it does not converge to 1e-10 (x outside the chart's
+        image, or too far from the origin for Newton's method).
+        """
+        x = np.asarray(x, dtype=float)
+        q = (np.zeros((*x.shape[:-1], self.vehicle.dim)) if guess is None
+             else np.array(np.broadcast_to(guess, (*x.shape[:-1], self.vehicle.dim))))
+        for _ in range(iterations):
+            r = self._phi(*np.moveaxis(q, -1, 0)) - x
+            if np.max(np.abs(r), initial=0.0) < 1e-12:
+                break
+            J = self._jac(*np.moveaxis(q, -1, 0))
+            q = q - np.linalg.solve(J, r[..., None])[..., 0]
+        r = self._phi(*np.moveaxis(q, -1, 0)) - x
+        if not np.max(np.abs(r), initial=0.0) < 1e-10:
+            raise DomainError(f"no configuration of the {self.name} chart found for chain "
+                              f"states up to |x| = {np.max(np.abs(x)):.3g} (residual "
+                              f"{np.nanmax(np.abs(r)):.3g})")
+        return q
+
     def terms(self, q_rel, xi_r):
         """Chain state x, input map N (u = N w) and perturbation g0 = DPhi E xi_r.
 

@@ -99,6 +99,25 @@ class _Train(Vehicle):
         th = self._headings(np.moveaxis(q, -1, 0))
         return np.stack([th[i] - th[i + 1] for i in range(self.n_trailers)], axis=-1)
 
+    def angle_limits(self):
+        """The car's steering angle (max_steer) and every hitch angle beta_i =
+        theta_{i-1} - theta_i (max_hitch), those the train has limits for."""
+        rows, bound, names = [], [], []
+        if self._tractor_steer is not None and self.limits.max_steer is not None:
+            rows.append(np.eye(self.dim)[self._tractor_steer])
+            bound.append(self.limits.max_steer)
+            names.append("max_steer")
+        if self.limits.max_hitch is not None:
+            heads = [2, *range(self._first_trailer, self._first_trailer + self.n_trailers)]
+            for i in range(self.n_trailers):
+                row = np.zeros(self.dim)
+                row[heads[i]], row[heads[i + 1]] = 1.0, -1.0
+                rows.append(row)
+                bound.append(self.limits.max_hitch)
+                names.append(f"max_hitch (beta_{i + 1})")
+        return (np.array(rows).reshape(-1, self.dim), np.array(bound, dtype=float),
+                tuple(names))
+
     def domain_violation(self, q):
         q = np.asarray(q, dtype=float)
         bad = np.any(np.abs(self.hitch_angles(q)) >= np.pi / 2, axis=-1)

@@ -1,0 +1,103 @@
+"""Controls within a vehicle's limits by design: the feedback's share is scaled, never clipped.
+
+Every transverse law solves M u_bar = K z - c for u_bar = (w, alpha_dot), so it splits into
+u_ff = -M^-1 c, which carries the reference's motion and the tube's, and u_fb = M^-1 K z
+(docs/mathematics.md sections 10 and 19). Then u_bar = u_ff + s u_fb gives exactly
+z' = s K z for any s >= 0: :func:`largest_step` finds the largest s <= 1 that keeps every
+limit, with the limits written as rows lo <= C u_bar <= hi (:class:`Rows`) that hold at 0.
+
+Where u_ff alone breaks a limit (a far start on a fast reference) no s can help: the whole
+law is shrunk towards 0, u_bar = sigma (u_ff + u_fb), which for a still reference is a pure
+slowing of time and otherwise lets the reference gain on the vehicle until u_ff fits again.
+The acceleration limits of a sampled loop bind the change from the previous command:
+:func:`toward` moves from a command known to keep them towards the designed one as far as
+they allow. All functions broadcast over leading batch axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Rows", "bounded_controls", "largest_step", "toward"]
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Linear limits lo <= C u <= hi on a vector u of length k.
+
+    ``C`` (..., r, k), ``lo`` and ``hi`` (..., r); ``names`` (r,) say which limit each row
+    is, for messages and counts.
+    """
+
+    C: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    names: tuple[str, ...]
+
+    def __add__(self, other: Rows) -> Rows:
+        batch = np.broadcast_shapes(self.C.shape[:-2], other.C.shape[:-2],
+                                    self.lo.shape[:-1], other.lo.shape[:-1])
+        k = self.C.shape[-1]
+
+        def spread(R):
+            r = R.C.shape[-2]
+            return (np.broadcast_to(R.C, (*batch, r, k)), np.broadcast_to(R.lo, (*batch, r)),
+                    np.broadcast_to(R.hi, (*batch, r)))
+
+        (C1, lo1, hi1), (C2, lo2, hi2) = spread(self), spread(other)
+        return Rows(np.concatenate([C1, C2], axis=-2), np.concatenate([lo1, lo2], axis=-1),
+                    np.concatenate([hi1, hi2], axis=-1), (*self.names, *other.names))
+
+    def load(self, u: np.ndarray) -> np.ndarray:
+        """How far u is outside each row, relative to the row's bound: (..., r), <= 0 inside."""
+        Cu = np.einsum("...rk,...k->...r", self.C, u)
+        over = np.where(Cu > self.hi, Cu - self.hi, np.where(Cu < self.lo, self.lo - Cu, 0.0))
+        scale = np.maximum(np.maximum(np.abs(self.lo), np.abs(self.hi)), 1e-300)
+        return over / scale
+
+    def holds(self, u: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+        """Whether u keeps every row (to a relative ``rtol``), (...)."""
+        return np.all(self.load(u) <= rtol, axis=-1)
+
+
+def largest_step(base: np.ndarray, direction: np.ndarray, rows: Rows) -> np.ndarray:
+    """The largest t in [0, 1] with lo <= C (base + t direction) <= hi, shape (...).
+
+    ``base`` must keep the rows; where it does not, the result is -1 (no t can help the
+    rows it breaks unless ``direction`` brings it back, which this does not look for).
+    """
+    cb = np.einsum("...rk,...k->...r", rows.C, base)
+    cd = np.einsum("...rk,...k->...r", rows.C, direction)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up = np.where(cd > 0, (rows.hi - cb) / cd, np.where(cd < 0, (rows.lo - cb) / cd,
+                                                              np.inf))
+    t = np.clip(np.min(up, axis=-1, initial=np.inf), 0.0, 1.0)
+    # a base on a row's bound (where the accelerations' safe command lies) is inside
+    tol = 1e-12 * (np.abs(rows.lo) + np.abs(rows.hi)) + 1e-300
+    inside = np.all((cb <= rows.hi + tol) & (cb >= rows.lo - tol), axis=-1)
+    return np.where(inside, t, -1.0)
+
+
+def toward(safe: np.ndarray, design: np.ndarray, rows: Rows) -> np.ndarray:
+    """``safe`` moved towards ``design`` as far as the rows allow (``safe`` keeps them)."""
+    t = np.maximum(largest_step(safe, design - safe, rows), 0.0)
+    return safe + t[..., None] * (design - safe)
+
+
+def bounded_controls(ff: np.ndarray, fb: np.ndarray, rows: Rows
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """u_bar = u_ff + s u_fb with the largest s in [0, 1] that keeps the rows, or, where
+    u_ff alone breaks them, sigma (u_ff + u_fb) with the largest such sigma in [0, 1].
+
+    ``rows`` must hold at u = 0. Returns (u_bar, s) with s the feedback's scale, and
+    -sigma where the whole law was shrunk (s <= 0 then says z' = s K z does not hold).
+    """
+    s = largest_step(ff, fb, rows)
+    full = ff + fb
+    sigma = largest_step(np.zeros_like(full), full, rows)
+    kept = s >= 0
+    u = np.where(kept[..., None], ff + np.maximum(s, 0.0)[..., None] * fb,
+                 sigma[..., None] * full)
+    return u, np.where(kept, s, -sigma)
