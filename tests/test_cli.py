@@ -86,8 +86,9 @@ def check_header(columns, vehicle: str) -> None:
     names = list(columns)
     fixed = HEADERS[vehicle] + POSE_COLUMNS
     assert names[:len(fixed)] == fixed
-    alphas = names[len(fixed):]
+    alphas, last = names[len(fixed):-1], names[-1]
     assert alphas and alphas == [f"alpha_{i + 1}" for i in range(len(alphas))]
+    assert last == "bound"
 
 
 def position_errors(traj) -> np.ndarray:
@@ -109,10 +110,15 @@ def check_metrics_match_csv(metrics: dict, traj: dict) -> None:
         np.sqrt(np.mean(err[after] ** 2)), rel=1e-9)
     assert metrics["max_heading_error"] == pytest.approx(np.abs(head[after]).max(), rel=1e-9)
     assert metrics["duration"] == pytest.approx(t[-1] - t[0])
-    assert metrics["holds"] == bool(np.all(err[after] <= metrics["precision"]))
+    # holds is judged against the bound in force at each row (the csv's bound column)
+    assert metrics["holds"] == bool(np.all(err[after] <= traj["bound"][after]))
+    assert metrics["status"] in ("held", "not held", "failed")
+    assert (metrics["status"] == "held") == (metrics["holds"]
+                                              and not any(metrics["limit_violations"].values()))
+    assert (metrics["status_reason"] is None) == (metrics["status"] == "held")
     if metrics["settling_time"] is not None and metrics["settling_time"] > 0:
-        # Settling time: the error is above the precision on the row just before it.
-        assert err[~after][-1] > metrics["precision"]
+        # Settling time: the error is above the bound on the row just before it.
+        assert err[~after][-1] > traj["bound"][~after][-1]
 
 
 def output_files(folder: Path) -> list[Path]:
@@ -180,13 +186,18 @@ def test_demo_writes_files_that_meet_the_precision(demo, vehicle):
     check_header(traj, vehicle)
     t = traj["t"]
     assert np.all(np.diff(t) > 0)
-    assert np.allclose(np.diff(t), 1e-3)  # the default 1000 Hz sampled-data loop
+    assert np.allclose(np.diff(t), 1e-2)  # the default 100 Hz sampled-data loop
 
     metrics = json.loads((folder / "metrics.json").read_text())
     assert metrics["precision"] == 0.2 and metrics["eps"] > 0
-    assert metrics["holds"] is True
+    assert metrics["holds"] is True and metrics["status"] == "held"
     assert metrics["max_position_error"] <= metrics["precision"]
-    assert metrics["rate"] == 1000
+    assert metrics["rate"] == 100
+    # the vehicle's default limits, recorded and kept by the tracker's commands
+    defaults = {"unicycle": tv.Unicycle, "car": tv.Car}[vehicle].default_limits()
+    assert metrics["limits"] == defaults.as_dict()
+    assert set(metrics["limit_violations"]) == set(defaults.as_dict()) - {"wheel_track"}
+    assert not any(metrics["limit_violations"].values())
     assert metrics["duration"] == pytest.approx(tv.Reference.builtin("tour").duration)
     assert metrics["vehicle"]["type"] == vehicle
     if vehicle == "car":
@@ -282,6 +293,16 @@ def test_track_initial_is_the_first_row(tmp_path, vehicle, initial):
     assert [traj[c][0] for c in config] == initial
 
 
+def test_track_transient_is_when_the_bound_is_judged_from(tmp_path):
+    out = run("track", *UNICYCLE, "--reference", "circle", "--transient", 1.5, "--out",
+              tmp_path)
+    assert out.returncode == 0, out.stderr
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["transient_time"] == pytest.approx(1.5)
+    check_metrics_match_csv(metrics, read_trajectory(tmp_path / "trajectory.csv"))
+    assert "from t0 + 1.5 s (--transient)" in out.stdout
+
+
 def test_track_animate_writes_a_gif(tmp_path):
     out = run("track", "--vehicle", "unicycle", "--reference", "spin", "--duration", 2,
               "--rate", 200, "--animate", "--out", tmp_path)
@@ -361,6 +382,12 @@ BAD_TRACK = {
                                "--hitches"),
     "negative funnel rate": ([*CAR, "--reference", "circle", "--funnel-rate", -1],
                              "--funnel-rate"),
+    "negative transient": ([*UNICYCLE, "--reference", "circle", "--transient", -1],
+                           "--transient"),
+    "transient past the end": ([*UNICYCLE, "--reference", "circle", "--transient", 5],
+                               "longer than the run"),
+    "limit that does not apply": ([*UNICYCLE, "--reference", "circle", "--max-steer", 0.5],
+                                  "--max-steer 0.5 does not apply"),
     "steer bound for a unicycle": ([*UNICYCLE, "--chart", "local", "--reference", "circle",
                                     "--steer-bound", 0.3], "steer_bound"),
     **{f"reference file {name}": ([*UNICYCLE, "--reference-file", f"{name}.csv"], word)

@@ -16,6 +16,7 @@ from PIL import Image
 from transverse import cli
 from transverse.compare import CONTROLLERS, SCENARIOS, Scenario, compare
 from transverse.errors import ParameterError
+from transverse.vehicles import Limits, Unicycle
 
 TRANSVERSE = [c for c, (_, kind, _) in CONTROLLERS.items() if kind == "transverse"]
 
@@ -105,6 +106,30 @@ def test_files(tmp_path):
     assert "; commit abc1234." in md.splitlines()[0]
     with Image.open(tmp_path / "out" / "comparison.png") as img:
         assert img.size[0] > 500
+
+
+def test_every_controller_drives_a_vehicle_with_the_same_limits():
+    limits = Limits(max_speed=0.5, max_turn_rate=1.2, max_accel=1.0)
+    cmp = compare(["transverse-se2", "kanayama", "mpc"], ["circle"], duration=3.0,
+                  transient=1.0, limits=limits)
+    assert cmp.limits == limits.as_dict()
+    assert "limits: max_speed 0.5 m/s, max_accel 1 m/s^2, max_turn_rate 1.2 rad/s" in \
+        cmp.to_markdown()
+    for c in ("transverse-se2", "kanayama", "mpc"):
+        res = cmp.results[c, "circle"]
+        assert res.vehicle.limits == limits
+        assert np.all(np.abs(res.controls) <= [0.5 + 1e-12, 1.2 + 1e-12])
+    # the MPC has them as constraints: its own commands are within, speed and acceleration
+    mpc = cmp.results["mpc", "circle"]
+    assert np.all(np.abs(mpc.commanded) <= [0.5 + 1e-12, 1.2 + 1e-12])
+    assert np.all(np.abs(np.diff(mpc.commanded[:, 0])) * cmp.rate <= 1.0 * (1 + 1e-9))
+    assert mpc.metrics()["limit_violations"] == {"max_speed": 0, "max_turn_rate": 0,
+                                                 "max_accel": 0}
+    # the default: the shipped robot's
+    assert compare(["kanayama"], ["still"], duration=1.0).limits == \
+        Unicycle.default_limits().as_dict()
+    with pytest.raises(ParameterError, match="limits must be a Limits object"):
+        compare(["kanayama"], ["still"], duration=1.0, limits={"max_speed": 1.0})
 
 
 def test_own_scenario_and_bad_input():

@@ -121,6 +121,49 @@ def test_the_input_bounds_hold_on_a_reference_that_asks_for_more(name, params, q
     assert tracker.failures == 0
 
 
+def test_the_vehicles_wheel_speeds_and_accelerations_are_constraints_of_the_horizon():
+    """A drive whose wheels top out at 0.6 m/s and 0.25 m/s^2, on a track of 0.4 m: the box
+    alone (0.8 m/s, 0.6 rad/s, the MPC's own bounds) would allow |v| + 0.2 |omega| = 0.92."""
+    robot = tv.Unicycle(limits=tv.Limits(max_wheel_speed=0.6, max_wheel_accel=0.25,
+                                         wheel_track=0.4))
+    ref = tv.Reference.builtin("circle")
+    tracker = MPCTracker(ref, robot, max_speed=0.8, max_turn_rate=0.6)
+    spy = _Spy(tracker._nlp)
+    tracker._nlp = spy
+    result = run(tracker, ref, [-1.0, -1.0, np.pi], 6.0)
+    w = result.commanded
+    rim = np.abs(w[:, 0]) + 0.2 * np.abs(w[:, 1])
+    assert np.all(rim <= 0.6 * (1 + 1e-12))
+    rim_rate = (np.abs(np.diff(w[:, 0])) + 0.2 * np.abs(np.diff(w[:, 1]))) * RATE
+    assert np.all(rim_rate <= 0.25 * (1 + 1e-9))
+    # active, or the test would show nothing
+    assert rim.max() >= 0.6 - 1e-6 and rim_rate.max() >= 0.25 - 1e-6
+    # the solver's own plans meet them over the whole horizon: constraints, not a clip
+    raw = np.array(spy.raw).reshape(len(spy.raw), -1, 5)[..., :2]
+    assert np.all(np.abs(raw[..., 0]) + 0.2 * np.abs(raw[..., 1]) <= 0.6 + 1e-6)
+    steps = np.abs(np.diff(raw, axis=1))
+    assert np.all(steps[..., 0] + 0.2 * steps[..., 1] <= 0.25 * tracker.dt + 1e-6)
+    assert result.metrics()["limit_violations"] == {"max_wheel_speed": 0, "max_wheel_accel": 0}
+    assert tracker.describe()["constraints"] == ["|v +- omega 0.2| <= 0.6 m/s",
+                                                 "|v' +- omega' 0.2| <= 0.25 m/s^2"]
+    assert tracker.failures == 0
+
+
+def test_the_first_step_of_a_run_is_not_rate_limited_and_the_next_are():
+    # The first command may be anything within the box (the plant's previous command is
+    # unknown: it starts at the feedforward); after it each step changes v by at most
+    # max_accel / rate. 1 m behind a 1 m/s line, the MPC wants to catch up.
+    robot = tv.Unicycle(limits=tv.Limits(max_accel=0.5))
+    ref = tv.Reference.builtin("line", speed=1.0)
+    tracker = MPCTracker(ref, robot)
+    result = run(tracker, ref, [-1.0, 0.0, 0.0], 4.0)
+    v = result.commanded[:, 0]
+    assert v[0] > 1.0  # more than the feedforward, at once
+    dv = np.abs(np.diff(v))
+    assert np.all(dv <= 0.5 / RATE * (1 + 1e-9))
+    assert dv.max() >= 0.5 / RATE * (1 - 1e-6)
+
+
 @pytest.mark.parametrize("heading", [0.0, 1e-3])
 def test_still_from_a_lateral_offset_measured_behaviour(heading):
     """Parked 0.3 m beside a still reference: the MPC never reaches it.

@@ -39,6 +39,12 @@ def unicycle(precision: float = 0.2) -> tv.Tracker:
     return tv.Tracker.for_vehicle("unicycle", precision)
 
 
+def car(precision: float = 0.3) -> tv.Tracker:
+    """The car's tracker on the MuJoCo car's kinematic vehicle: its limits from car.xml
+    (the default small car's 2 m/s is above the model's 1.98 m/s, and refused)."""
+    return tv.Tracker.for_vehicle(physics.vehicle_for("car"), precision)
+
+
 @pytest.mark.parametrize("reference", ["circle", "sideways"])
 def test_diff_drive_tracks_within_a_multiple_of_precision(reference):
     res = physics.run(unicycle(), reference, duration=DURATION, rate=100.0)
@@ -49,7 +55,7 @@ def test_diff_drive_tracks_within_a_multiple_of_precision(reference):
 
 @pytest.mark.parametrize("reference", ["still", "circle", "stop-and-go"])
 def test_car_tracks_within_a_multiple_of_precision_at_100_hz(reference):
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    tracker = car()
     res = physics.run(tracker, reference, duration=DURATION, rate=CAR_RATE)
     m = res.metrics(transient=TRANSIENT)
     assert m["max_position_error"] <= CAR_MULTIPLE * 0.3
@@ -63,7 +69,7 @@ def test_car_tracks_within_a_multiple_of_precision_at_100_hz(reference):
 
 @pytest.mark.parametrize("settings", [{"noise": 0.01}, {"control_delay": 0.05}])
 def test_car_holds_the_circle_with_noise_or_a_long_control_delay(settings):
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    tracker = car()
     res = physics.run(tracker, "circle", duration=DURATION, rate=CAR_RATE, **settings)
     assert res.metrics(transient=TRANSIENT)["max_position_error"] <= CAR_MULTIPLE * 0.3
 
@@ -72,7 +78,7 @@ def test_car_starts_from_the_angles_whose_transient_fits_its_servo():
     """On the reference, two angle pairs tie for the least initial error; from one the
     kinematic loop asks for ~10x the steering rate it needs from the other. The chosen one
     stays within the 8 rad/s servo."""
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    tracker = car()
     ref = tv.Reference.builtin("circle")
     q0 = np.zeros(4)
     chosen = tracker.initial_alpha_for(ref, q0)
@@ -86,7 +92,7 @@ def test_car_starts_from_the_angles_whose_transient_fits_its_servo():
 
 
 def test_car_sideways_is_refused_with_what_it_would_need():
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    tracker = car()
     with pytest.raises(tv.ParameterError,
                        match=r"'sideways' is beyond what car\.xml can do .* m/s, .* rad/s of "
                              r"steering rate .*model gives 1\.98 m/s, 8 rad/s"):
@@ -155,9 +161,8 @@ def test_a_reference_beyond_the_motors_is_refused():
         physics.run(unicycle(), tv.Reference.builtin("line", speed=2.5), duration=2.0)
     with pytest.raises(tv.ParameterError, match="wheel rim speed"):
         physics.run(unicycle(), tv.Reference.builtin("spin", omega=12.0), duration=2.0)
-    car = tv.Tracker.for_vehicle("car", 0.3)
     with pytest.raises(tv.ParameterError, match=r"too fast.*drive tops out"):
-        physics.run(car, tv.Reference.builtin("circle", speed=2.5), duration=2.0)
+        physics.run(car(), tv.Reference.builtin("circle", speed=2.5), duration=2.0)
 
 
 def test_a_bad_model_file_is_reported_with_its_name(tmp_path):
@@ -172,6 +177,32 @@ def test_a_bad_model_file_is_reported_with_its_name(tmp_path):
                     "<geom type='sphere' size='0.1'/></body></worldbody></mujoco>")
     with pytest.raises(tv.InputFileError, match="no joint named 'left_wheel'"):
         physics.run(unicycle(), "circle", model=bare, duration=1.0)
+
+
+def test_a_tracker_whose_vehicle_allows_more_than_the_model_is_refused():
+    # the default small car: 2 m/s against car.xml's 1.98 m/s
+    small_car = tv.Tracker.for_vehicle("car", 0.3)
+    with pytest.raises(tv.ParameterError,
+                       match=r"car has max_speed 2 but car\.xml gives 1\.98.*vehicle_for"):
+        physics.run(small_car, "circle", duration=1.0)
+    unlimited = tv.Tracker.for_vehicle(tv.Unicycle(limits=tv.Limits.unlimited()), 0.2)
+    with pytest.raises(tv.ParameterError, match=r"has max_speed none but diffdrive\.xml"):
+        physics.run(unlimited, "circle", duration=1.0)
+    # tighter than the model is the user's choice, and runs; so does an opt-out
+    slow = tv.Tracker.for_vehicle(physics.vehicle_for("unicycle", max_speed=1.0), 0.2)
+    assert physics.run(slow, "circle", duration=0.5).vehicle.limits.max_speed == 1.0
+    res = physics.run(unlimited, "circle", duration=0.5, check_limits=False)
+    assert res.vehicle.limits.max_speed is None
+
+
+def test_the_physics_vehicle_carries_the_models_limits_into_the_run():
+    res = physics.run(car(), "circle", duration=1.0)
+    assert res.vehicle.limits == physics.model_limits("car")
+    m = res.metrics()
+    assert m["limits"] == physics.model_limits("car").as_dict()
+    assert m["limits"]["max_steer"] == res.physics["model"]["max_steer"] == 0.75
+    assert set(m["limit_violations"]) == {"max_speed", "max_accel", "max_steer",
+                                          "max_steer_rate"}
 
 
 def test_a_model_of_other_dimensions_is_refused():
@@ -195,7 +226,7 @@ def test_bad_settings_are_refused(kwargs, match):
 
 
 def test_the_result_works_like_a_kinematic_one(tmp_path):
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    tracker = car()
     res = physics.run(tracker, "circle", duration=1.0, rate=100.0, noise=0.01)
     assert isinstance(res, tv.Result)
     T = len(res.t)

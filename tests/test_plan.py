@@ -228,8 +228,12 @@ def test_cli_plan(tmp_path):
                                                     "plan.png"}
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["collision_free"] and m["goal_reached"] and m["vehicle"]["type"] == "car"
+    assert m["rate"] == 100  # the default control rate
+    assert m["limits"] == make_vehicle("car").limits.as_dict()  # a small car's
+    assert set(m["limit_violations"]) == set(m["limits"])
     header = (tmp_path / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:7] == ["t", "x", "y", "theta", "steer", "v", "steer_rate"]
+    assert header[-1] == "bound"
     assert "collision-free" in proc.stdout
 
 
@@ -240,6 +244,10 @@ def test_cli_plan(tmp_path):
     (["--map", MAPS / "corridor.json", "--precision", "0"], "--precision must be a positive"),
     (["--map", MAPS / "corridor.json", "--wheelbase", "0.4"], "--wheelbase applies to"),
     (["--map", MAPS / "corridor.json", "--planner", "astar"], "astar"),
+    (["--map", MAPS / "corridor.json", "--max-steer", "0.5"],
+     "--max-steer 0.5 does not apply to --vehicle unicycle"),
+    (["--map", MAPS / "corridor.json", "--vehicle", "car", "--max-steer", "2"],
+     "--max-steer must be below pi/2"),
 ])
 def test_cli_plan_bad_input(tmp_path, capsys, args, message):
     out = tmp_path / "out"

@@ -46,10 +46,11 @@ def labelled(ax, label):
 def test_one_panel_per_quantity_with_names_and_units(result):
     fig = plotting.plot_result(result)
     names = result.vehicle.control_names
+    steer = "steer" in result.vehicle.config_names  # a car gets a steering-angle panel
     assert isinstance(fig, Figure)
-    assert len(fig.axes) == 3 + len(names)
-    units = {"v": "m/s", "omega": "rad/s", "steer_rate": "rad/s"}
-    for ax, name in zip(fig.axes[3:], names, strict=True):
+    assert len(fig.axes) == 3 + len(names) + steer
+    units = {"v": "m/s", "omega": "rad/s", "steer_rate": "rad/s", "steer": "rad"}
+    for ax, name in zip(fig.axes[3:], [*names, *(["steer"] if steer else [])], strict=True):
         assert ax.get_ylabel() == f"{name} [{units[name]}]"
     assert fig.axes[0].get_aspect() == 1.0
 
@@ -65,14 +66,32 @@ def test_saved_png_is_the_figure_at_120_dpi(unicycle, tmp_path):
         assert im.size == tuple(round(v * 120) for v in fig.get_size_inches())
 
 
-def test_precision_and_tube_radius_lines(result):
+def test_bound_and_tube_radius_lines(result):
     ax = plotting.plot_result(result).axes[1]
     tr = result.tracker
-    (precision,) = labelled(ax, "precision")
-    np.testing.assert_allclose(precision.get_ydata(), tr.precision)
+    (bound,) = labelled(ax, "bound")
+    np.testing.assert_allclose(bound.get_xdata(), result.t)
+    np.testing.assert_allclose(bound.get_ydata(), tr.bound(result.t))
     (tube,) = labelled(ax, "tube radius")
     np.testing.assert_allclose(tube.get_ydata(), tr.tube.position_radius)
     assert tube.get_linestyle() == ":"
+
+
+def test_a_bound_that_varies_in_time_is_drawn_as_it_varies(unicycle, monkeypatch, tmp_path):
+    # A tube that grows where the reference demands it: the line follows the bound, and so
+    # do trajectory.csv's bound column and the judgement of the error.
+    wide = lambda t: np.where(np.asarray(t) < 1.5, 0.2, 0.5)  # noqa: E731
+    monkeypatch.setattr(unicycle.tracker, "bound", wide)
+    monkeypatch.setattr(unicycle, "_metrics", {})
+    (line,) = labelled(plotting.plot_result(unicycle).axes[1], "bound")
+    np.testing.assert_array_equal(line.get_ydata(), wide(unicycle.t))
+    assert set(np.unique(line.get_ydata())) == {0.2, 0.5}
+    unicycle.to_csv(tmp_path / "trajectory.csv")
+    data = np.genfromtxt(tmp_path / "trajectory.csv", delimiter=",", names=True)
+    np.testing.assert_array_equal(data["bound"], wide(unicycle.t))
+    m = unicycle.metrics(transient=0.0)
+    assert m["holds"] == bool(np.all(unicycle.errors.position <= wide(unicycle.t)))
+    assert m["max_bound_after_transient"] == 0.5
 
 
 @pytest.mark.parametrize("outlines", [0, 1, 7])
@@ -113,11 +132,26 @@ def test_batch_draws_at_most_max_robots(batch, monkeypatch):
     assert "robots (2 of 3)" in labels
 
 
-def test_actuator_limits_are_drawn(unicycle):
-    v_ax = plotting.plot_result(unicycle).axes[3]
-    limits = sorted(float(line.get_ydata()[0]) for line in v_ax.get_lines()
-                    if line.get_linestyle() == "--")
-    assert limits == [-0.8, 0.8]
+def dashed(ax) -> list[float]:
+    return sorted(float(line.get_ydata()[0]) for line in ax.get_lines()
+                  if line.get_linestyle() == "--")
+
+
+def test_the_vehicles_limits_are_drawn_on_every_controls_panel(unicycle, car):
+    # the unicycle was built with max_speed=0.8; its turn rate is the robot's default
+    v_ax, omega_ax = plotting.plot_result(unicycle).axes[3:5]
+    assert dashed(v_ax) == [-0.8, 0.8]
+    turn = unicycle.vehicle.limits.max_turn_rate
+    assert dashed(omega_ax) == [-turn, turn]
+    assert labelled(omega_ax, "max_turn_rate")
+    # the car's defaults (a small car's): v, steering rate, and the steering-angle panel
+    lim = car.vehicle.limits
+    v_ax, rate_ax, steer_ax = plotting.plot_result(car).axes[3:6]
+    assert dashed(v_ax) == [-lim.max_speed, lim.max_speed] == [-2.0, 2.0]
+    assert dashed(rate_ax) == [-lim.max_steer_rate, lim.max_steer_rate] == [-4.0, 4.0]
+    assert dashed(steer_ax) == [-lim.max_steer, lim.max_steer] == [-0.6, 0.6]
+    (steer,) = labelled(steer_ax, "steer")
+    np.testing.assert_array_equal(steer.get_ydata(), car.q[:, 3])
 
 
 def test_no_pyplot_figure_is_left_behind(car, tmp_path):

@@ -14,6 +14,35 @@ from . import __version__
 from .errors import ParameterError, TransverseError
 from .report import check_output_folder
 
+#: the vehicle limits the commands take, as (flag, metavar, what it bounds), by the field of
+#: :class:`~transverse.vehicles.Limits` they set
+LIMIT_FLAGS = {
+    "max_speed": ("--max-speed", "M/S", "|v|, forward speed"),
+    "max_accel": ("--max-accel", "M/S2", "|v'|, acceleration"),
+    "max_turn_rate": ("--max-turn-rate", "RAD/S", "|omega|, a unicycle's turn rate"),
+    "max_turn_accel": ("--max-turn-accel", "RAD/S2", "|omega'|, a unicycle's turn "
+                                                     "acceleration"),
+    "max_steer": ("--max-steer", "RAD", "|steer|, a car's steering angle (below pi/2)"),
+    "max_steer_rate": ("--max-steer-rate", "RAD/S", "|steer'|, a car's steering rate"),
+    "max_hitch": ("--max-hitch", "RAD", "|beta_i|, every hitch angle of a train (below "
+                                        "pi/2)"),
+}
+
+
+def _add_limits(parser: argparse.ArgumentParser, defaults: str) -> None:
+    """The --max-* flags of LIMIT_FLAGS, in a group of their own."""
+    group = parser.add_argument_group(
+        "vehicle limits", f"replace the vehicle's default limits ({defaults}); the tracker "
+                          f"keeps its commands within them")
+    for field, (flag, metavar, what) in LIMIT_FLAGS.items():
+        group.add_argument(flag, dest=field, type=float, default=None, metavar=metavar,
+                           help=what)
+
+
+_DEFAULT_LIMITS = ("unicycle: the shipped MuJoCo robot's, 1.95 m/s, 9.75 rad/s, wheels "
+                   "4 m/s^2; car: 2 m/s, 2 m/s^2, steer 0.6 rad at 4 rad/s; trains add "
+                   "hitch angles up to 1 rad")
+
 
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error as one line (no usage dump) and exits 2."""
@@ -44,9 +73,11 @@ def _parser() -> argparse.ArgumentParser:
                       help="output folder (default ./transverse-demo)")
     demo.add_argument("--precision", type=float, default=0.2, metavar="METRES",
                       help="position error bound after the transient (default 0.2)")
-    demo.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                      help="control rate of the sampled-data loop (default 1000)")
+    demo.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+                      help="control rate of the sampled-data loop (default 100)")
     demo.add_argument("--no-animation", action="store_true", help="skip the GIFs")
+    _add_limits(demo, "each applies to the demo's vehicles it is a limit of; "
+                + _DEFAULT_LIMITS)
 
     track = sub.add_parser(
         "track", help="simulate a vehicle tracking a reference",
@@ -84,7 +115,10 @@ def _parser() -> argparse.ArgumentParser:
     track.add_argument("--heading-bound", type=float, default=None, metavar="RAD",
                        help="largest heading error in the tube (default pi/4)")
     track.add_argument("--steer-bound", type=float, default=None, metavar="RAD",
-                       help="car: largest steering angle in the tube (default pi/4)")
+                       help="car: the tube's steering-angle bound, a design parameter of "
+                            "the tracker, not a vehicle limit (that is --max-steer); by "
+                            "default the tracker chooses it, never beyond the vehicle's "
+                            "max steer")
     track.add_argument("--funnel-rate", type=float, default=0.5, metavar="PER_S",
                        help="chart trackers: the first tube fits the initial error and "
                             "shrinks to the precision at this rate; 0 for a fixed tube "
@@ -102,8 +136,13 @@ def _parser() -> argparse.ArgumentParser:
                        help="--physics: measurement delay, seconds (default 0)")
     track.add_argument("--friction", type=float, default=1.0, metavar="SCALE",
                        help="--physics: scale of the nominal friction (default 1)")
+    track.add_argument("--transient", type=float, default=None, metavar="S",
+                       help="judge the error against the bound from this time on (default: "
+                            "from the settling time, the time after which it stays within)")
     track.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
     track.add_argument("--animate", action="store_true", help="also write tracking.gif")
+    _add_limits(track, _DEFAULT_LIMITS + "; with --physics the MuJoCo model's, which the "
+                       "flags may only tighten")
 
     plan = sub.add_parser(
         "plan", help="a feasible motion among obstacles: plan for a point, then track it",
@@ -141,9 +180,10 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--heading", default="tangent", metavar="tangent|RAD",
                       help="heading of the plan while travelling: its tangent (default) or "
                            "a fixed angle in radians (the plan need not be admissible)")
-    plan.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                      help="control rate of the sampled-data loop (default 1000)")
+    plan.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+                      help="control rate of the sampled-data loop (default 100)")
     plan.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
+    _add_limits(plan, _DEFAULT_LIMITS)
 
     comp = sub.add_parser(
         "compare", help="transverse trackers against classical trackers and MPC",
@@ -168,6 +208,9 @@ def _parser() -> argparse.ArgumentParser:
     comp.add_argument("--transient", type=float, default=None, metavar="S",
                       help="errors are measured after this time (default half the "
                            "duration; 5 with --quick)")
+    _add_limits(comp, "every controller drives the same unicycle: the shipped MuJoCo "
+                      "robot's, 1.95 m/s, 9.75 rad/s, wheels 4 m/s^2; the MPC takes them "
+                      "as constraints, the classical laws are clipped to them")
     return parser
 
 
@@ -228,10 +271,11 @@ def _demo(args) -> int:
 
     precision = positive(args.precision, "--precision")
     rate = positive(args.rate, "--rate")
+    limits = _limit_values(args, DEMO_VEHICLES, "the demo's unicycle and car")
     for kind in DEMO_VEHICLES:  # before the runs, so a bad --out fails at once
         check_output_folder(Path(args.out) / kind)
     _, table = run_demo(args.out, precision=precision, rate=rate,
-                        animate=not args.no_animation, progress=True)
+                        animate=not args.no_animation, progress=True, limits=limits)
     print(table)
     print(f"files in {Path(args.out).resolve()}/{{unicycle,car}}/")
     return 0
@@ -246,6 +290,12 @@ def _track(args) -> int:
 
     check_output_folder(args.out)  # before the run, so a bad --out fails at once
     params = _vehicle_params(args)
+    limits = _limit_values(args, [args.vehicle], f"--vehicle {args.vehicle}")
+    if args.physics:
+        params["limits"] = _physics_limits(args.vehicle, limits)
+    else:
+        params.update(limits)
+    transient = None if args.transient is None else positive(args.transient, "--transient")
     options = {}
     if args.heading_bound is not None:
         options["heading_bound"] = args.heading_bound
@@ -274,9 +324,6 @@ def _track(args) -> int:
     if args.physics:
         from . import physics
 
-        if veh.kind not in ("unicycle", "car"):
-            raise ParameterError(f"--physics has models of the unicycle and the car, not of "
-                                 f"a {veh.kind}")
         if rate is None:  # from the default start, off the reference, the car's transient
             # saturates its servo: the 1 kHz loop rides it out more often (README, "physics")
             rate = 1000.0 if veh.kind == "car" else 100.0
@@ -292,8 +339,9 @@ def _track(args) -> int:
             raise ParameterError("--midpoint applies to a sampled-data loop: give --rate")
         result = simulate(tracker, reference, q0, duration, rate=rate, progress=True,
                           midpoint=args.midpoint)
-    written = write_run(result, args.out, animate=args.animate)
-    print(summary_table([(f"{veh.kind} ({tracker.name})", result)]))
+    metrics = result.metrics(transient)
+    written = write_run(result, args.out, animate=args.animate, metrics=metrics)
+    print(summary_table([(f"{veh.kind} ({tracker.name})", result)], transient=transient))
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
@@ -321,6 +369,7 @@ def _plan(args) -> int:
                                  f"got {text!r}")
         poses[name] = values
     params = _vehicle_params(args)
+    params.update(_limit_values(args, [args.vehicle], f"--vehicle {args.vehicle}"))
     if not (args.margin >= 0 and math.isfinite(args.margin)):
         raise ParameterError(f"--margin must be a length >= 0, got {args.margin}")
     heading = args.heading
@@ -359,8 +408,11 @@ def _plan(args) -> int:
 def _compare(args) -> int:
     from ._validate import positive
     from .compare import QUICK_SCENARIOS, compare
+    from .vehicles import Unicycle
 
     check_output_folder(args.out)
+    given = _limit_values(args, ["unicycle"], "compare (every controller drives a unicycle)")
+    limits = Unicycle.default_limits().replace(**given) if given else None
     names = {}
     for option in ("controllers", "scenarios"):
         text = getattr(args, option)
@@ -376,12 +428,61 @@ def _compare(args) -> int:
     result = compare(**names, precision=positive(args.precision, "--precision"),
                      rate=positive(args.rate, "--rate"),
                      duration=positive(duration, "--duration"),
-                     transient=positive(transient, "--transient"),
+                     transient=positive(transient, "--transient"), limits=limits,
                      progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
     written = result.write(args.out)
     print(result.to_markdown())
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
+
+
+def _limit_values(args, kinds, what: str) -> dict[str, float]:
+    """The --max-* flags given, by Limits field, each checked: a valid limit (positive,
+    finite, an angle below pi/2) and a limit of at least one of the vehicle ``kinds``.
+
+    Refused with the flag and its value named, before anything runs.
+    """
+    from .vehicles import VEHICLES, Limits
+
+    given = {}
+    for field, (flag, _, _) in LIMIT_FLAGS.items():
+        value = getattr(args, field, None)
+        if value is None:
+            continue
+        if not any(field in VEHICLES[k].limit_names for k in kinds):
+            flags = [f for name, (f, _, _) in LIMIT_FLAGS.items()
+                     if any(name in VEHICLES[k].limit_names for k in kinds)]
+            raise ParameterError(f"{flag} {value:g} does not apply to {what}; its limits are "
+                                 f"{', '.join(flags)}")
+        try:
+            Limits(**{field: value})
+        except ParameterError as err:
+            text = str(err)  # Limits names the field: say the flag the user typed
+            raise ParameterError(flag + text[len(field):] if text.startswith(field)
+                                 else f"{flag} {value:g}: {text}") from None
+        given[field] = value
+    return given
+
+
+def _physics_limits(kind: str, given: dict[str, float]):
+    """--physics: the MuJoCo model's limits (read from its MJCF), tightened by the flags
+    given; a flag beyond the model's is refused (the motors cannot give it)."""
+    from .vehicles.limits import LIMIT_UNITS
+
+    if kind not in ("unicycle", "car"):
+        raise ParameterError(f"--physics has models of the unicycle and the car, not of "
+                             f"a {kind}")
+    from . import physics
+
+    model = physics.model_limits(kind)
+    for field, value in given.items():
+        ceiling = getattr(model, field)
+        if ceiling is not None and value > ceiling * (1 + 1e-9):
+            raise ParameterError(
+                f"{LIMIT_FLAGS[field][0]} {value:g} is beyond the MuJoCo model's "
+                f"{ceiling:.4g} {LIMIT_UNITS[field]}: --physics takes its limits from the "
+                f"model, which a flag may only tighten")
+    return model.replace(**given)
 
 
 def _vehicle_params(args) -> dict:

@@ -10,6 +10,10 @@ computing time, so that the claim is a table rather than a sentence.
 A classical law is judged by the precision given to the transverse trackers: "held" means
 that its position error stayed below that precision from the end of the common transient
 to the end of the run.
+
+Every controller drives the same vehicle, with the same limits: the transverse trackers keep
+within them by design, the MPC has them as constraints, and a classical law's commands are
+clipped to them by the plant (:meth:`~transverse.vehicles.Vehicle.saturate`).
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from .errors import ParameterError, TransverseError
 from .references import Reference
 from .report import default_initial
 from .simulate import Result, simulate
-from .vehicles import Unicycle
+from .vehicles import Limits, Unicycle
 
 __all__ = ["CONTROLLERS", "QUICK_SCENARIOS", "SCENARIOS", "Comparison", "Scenario",
            "compare"]
@@ -141,6 +145,8 @@ class Comparison:
         finished.
     precision, rate, duration, transient : float
         The common setting.
+    limits : dict
+        The limits of the unicycle every controller drove (``Limits.as_dict``).
     commit : str or None
         The git commit of the source that ran, when the caller of :func:`compare` gave it.
     """
@@ -154,6 +160,7 @@ class Comparison:
     commit: str | None = None
     controllers: list[str] = field(default_factory=list)
     scenarios: list[str] = field(default_factory=list)
+    limits: dict = field(default_factory=dict)
 
     def row(self, controller: str, scenario: str) -> dict:
         """The figures of one run."""
@@ -201,7 +208,10 @@ class Comparison:
                 f"{self.duration:g} s runs, errors after t = {self.transient:g} s; "
                 f"same start for every controller"
                 + (f"; commit {self.commit}" if self.commit else "") + ".")
-        lines = [head, "", "Max position error after the transient (m); "
+        limits = Limits(**self.limits).describe()
+        lines = [head, "", f"Every controller drives the same unicycle, limits: {limits} "
+                 "(the MPC as constraints, the classical laws clipped).", "",
+                 "Max position error after the transient (m); "
                  "**bold**: within the precision; `fail`: the run stopped (below).", ""]
         lines += self._grid("max_position_error", bold_held=True)
         lines += ["", "Max heading error after the transient (rad): the transverse "
@@ -266,7 +276,7 @@ def compare(controllers: Sequence[str] | None = None,
             scenarios: Sequence[str | Scenario] | None = None, *, precision: float = 0.2,
             rate: float = 100.0, duration: float = 20.0, transient: float | None = None,
             progress: Callable[[str], None] | None = None,
-            commit: str | None = None) -> Comparison:
+            commit: str | None = None, limits: Limits | None = None) -> Comparison:
     """Run every controller on every scenario, from the same starts, at one control rate.
 
     Parameters
@@ -288,6 +298,11 @@ def compare(controllers: Sequence[str] | None = None,
         The git commit of the source, recorded in :attr:`Comparison.commit` and the
         markdown's header. The library does not run git; a script that knows its checkout
         passes it (``benchmarks/bench_compare.py`` does).
+    limits : Limits, optional
+        The limits of the unicycle every controller drives (default
+        ``Unicycle.default_limits()``, the shipped MuJoCo robot's): the transverse
+        trackers keep within them, the MPC takes them as constraints, the classical laws'
+        commands are clipped to them.
 
     Returns
     -------
@@ -316,7 +331,9 @@ def compare(controllers: Sequence[str] | None = None,
                                      + ", ".join(known))
             s = known[s]
         chosen.append(s)
-    vehicle = Unicycle()
+    if limits is not None and not isinstance(limits, Limits):
+        raise ParameterError(f"limits must be a Limits object, got {limits!r}")
+    vehicle = Unicycle(limits=limits)
     rows, results = [], {}
     for scenario in chosen:
         reference, q0 = scenario.start(vehicle)
@@ -337,5 +354,5 @@ def compare(controllers: Sequence[str] | None = None,
                          **{k: m[k] for k in _RUN_FIELDS if k not in ("held",)}})
             results[c, scenario.name] = result
     return Comparison(rows, results, precision, rate, duration, transient, commit,
-                      names, [s.name for s in chosen])
+                      names, [s.name for s in chosen], vehicle.limits.as_dict())
 

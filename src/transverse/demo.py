@@ -7,8 +7,10 @@ default tracker for the precision asked, in the sampled-data loop of a real cont
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
+from .errors import ParameterError
 from .references import Reference
 from .report import default_initial, summary_table, write_run
 from .simulate import Result, simulate
@@ -20,9 +22,28 @@ DEMO_VEHICLES = ("unicycle", "car")
 
 
 def run_demo(out: str | Path = "transverse-demo", *, precision: float = 0.2,
-             rate: float = 1000.0, animate: bool = True,
-             progress: bool = False) -> tuple[list[tuple[str, Result]], str]:
+             rate: float = 100.0, animate: bool = True, progress: bool = False,
+             limits: Mapping[str, float] | None = None
+             ) -> tuple[list[tuple[str, Result]], str]:
     """Run the demo, write each vehicle's files to ``out/VEHICLE/``, return the summary.
+
+    Parameters
+    ----------
+    out : str or Path
+        The output folder.
+    precision : float
+        The trackers' precision, m.
+    rate : float
+        Control rate of the sampled-data loop, Hz.
+    animate : bool
+        Also write a GIF per vehicle.
+    progress : bool
+        Show progress bars.
+    limits : mapping, optional
+        Limits (``Limits`` field -> value) replacing the vehicles' defaults; each applies
+        to the demo's vehicles it is a limit of (``max_turn_rate`` to the unicycle,
+        ``max_steer`` to the car, ``max_speed`` to both); one that is a limit of neither
+        raises ParameterError.
 
     Returns
     -------
@@ -30,10 +51,18 @@ def run_demo(out: str | Path = "transverse-demo", *, precision: float = 0.2,
     table : str
         The summary table printed by the command.
     """
+    from .vehicles import VEHICLES
+
+    limits = dict(limits or {})
+    for name in limits:
+        if not any(name in VEHICLES[k].limit_names for k in DEMO_VEHICLES):
+            raise ParameterError(f"limit {name} applies to neither of the demo's vehicles "
+                                 f"({', '.join(DEMO_VEHICLES)})")
     reference = Reference.builtin("tour")
     runs = []
     for kind in DEMO_VEHICLES:
-        tracker = Tracker.for_vehicle(kind, precision)
+        own = {k: v for k, v in limits.items() if k in VEHICLES[kind].limit_names}
+        tracker = Tracker.for_vehicle(kind, precision, **own)
         q0 = default_initial(tracker.vehicle, reference.at(reference.t0).pose)
         runs.append((f"{kind} ({tracker.name})",
                      simulate(tracker, reference, q0, rate=rate, progress=progress)))

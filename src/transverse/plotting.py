@@ -27,7 +27,10 @@ __all__ = ["animate_result", "plot_comparison", "plot_plan", "plot_result"]
 
 MAX_ROBOTS = 50  # robots of a batch drawn; more only hide each other and slow the drawing
 TRAIL_POINTS = 2000  # per robot in an animation's trail: smooth at any size, cheap to draw
-UNITS = {"v": "m/s", "omega": "rad/s", "steer_rate": "rad/s"}
+UNITS = {"v": "m/s", "omega": "rad/s", "steer_rate": "rad/s", "steer": "rad"}
+#: the :class:`~transverse.vehicles.Limits` field that bounds each plotted quantity
+LIMIT_OF = {"v": "max_speed", "omega": "max_turn_rate", "steer_rate": "max_steer_rate",
+            "steer": "max_steer"}
 DPI = 120
 
 VEHICLE = "C0"
@@ -43,10 +46,13 @@ def plot_result(result, path: str | os.PathLike | None = None, *, outlines: int 
 
     The left panel shows the plane: the reference path (dashed), the vehicle's path (that of
     its tracked body), the vehicle's outlines at ``outlines`` evenly spaced times, fading in
-    with time, the reference pose there as arrows inside a translucent circle of radius
-    ``precision``, and start and end markers. The right column shows the position error with
-    the precision and the tube radius, the heading error, and one panel per control with the
-    vehicle's actuator limits.
+    with time, the reference pose there as arrows inside a translucent circle of the
+    bound's radius there, and start and end markers. The right column shows the position error with
+    the bound in force at each time (:meth:`~transverse.trackers.Tracker.bound`: the
+    precision, or wider where the tube grows) and the tube radius, the heading error, one
+    panel per control with the vehicle's limits on it as dashed lines (``max_speed`` on v,
+    ``max_turn_rate`` on omega, ``max_steer_rate`` on the steering rate), and for a car or
+    a car with trailers the steering angle with +-``max_steer``.
 
     A batch result draws every robot's path (at most 50) and the first robot's outlines; its
     error panels show the largest error over the robots and the band from smallest to
@@ -66,12 +72,14 @@ def plot_result(result, path: str | os.PathLike | None = None, *, outlines: int 
     Returns
     -------
     matplotlib.figure.Figure
-        Axes in order: the plane, position error, heading error, then one per control.
+        Axes in order: the plane, position error, heading error, one per control, then
+        the steering angle (vehicles with a ``steer`` configuration component).
     """
     outlines = _count(outlines, "outlines", minimum=0)
     veh, tr = result.vehicle, result.tracker
     names = veh.control_names
-    rows = 2 + len(names)
+    steer = "steer" in veh.config_names
+    rows = 2 + len(names) + steer
     fig = Figure(figsize=(14.0, max(7.0, 1.9 * rows)), layout="constrained")
     FigureCanvasAgg(fig)
     grid = fig.add_gridspec(rows, 2, width_ratios=(1.5, 1.0))
@@ -81,8 +89,10 @@ def plot_result(result, path: str | os.PathLike | None = None, *, outlines: int 
 
     _draw_plane(plane, result, outlines)
     _draw_errors(side[0], side[1], result)
-    for i, (ax, name) in enumerate(zip(side[2:], names, strict=True)):
+    for i, (ax, name) in enumerate(zip(side[2:2 + len(names)], names, strict=True)):
         _draw_control(ax, result, i, name)
+    if steer:
+        _draw_steer(side[-1], result)
     for ax in side[:-1]:
         ax.tick_params(labelbottom=False)
     side[-1].set_xlabel("t [s]")
@@ -99,7 +109,7 @@ def animate_result(result, path: str | os.PathLike, *, fps: int = 20, max_frames
     """Write an animated GIF of the vehicle following the reference.
 
     Each frame shows the vehicle's outlines (every robot of a batch, at most 50), the
-    reference pose as an arrow inside its circle of radius ``precision``, the path travelled
+    reference pose as an arrow inside its circle of the bound's radius, the path travelled
     so far, the time and the position error (the largest over a batch). The axis limits are
     fixed and cover the whole run.
 
@@ -131,7 +141,7 @@ def animate_result(result, path: str | os.PathLike, *, fps: int = 20, max_frames
     fps = _count(fps, "fps", minimum=1)
     max_frames = _count(max_frames, "max_frames", minimum=1)
     path = Path(path)
-    veh, tr = result.vehicle, result.tracker
+    veh = result.vehicle
     t, pose = result.t, result.reference.pose
     q, tracked = _robots(result.q, result.batch), _robots(result.tracked, result.batch)
     n = q.shape[1]
@@ -144,8 +154,9 @@ def animate_result(result, path: str | os.PathLike, *, fps: int = 20, max_frames
 
     lo = np.min([p.min(axis=(0, 1, 2)) for p in polys], axis=0)
     hi = np.max([p.max(axis=(0, 1, 2)) for p in polys], axis=0)
-    lo = np.minimum(lo, pose[:, :2].min(axis=0) - tr.precision)
-    hi = np.maximum(hi, pose[:, :2].max(axis=0) + tr.precision)
+    bound = result.bound()
+    lo = np.minimum(lo, pose[:, :2].min(axis=0) - bound.max())
+    hi = np.maximum(hi, pose[:, :2].max(axis=0) + bound.max())
     pad = 0.05 * (hi - lo).max()
     lo, hi = lo - pad, hi + pad
     width = 6.4
@@ -163,7 +174,7 @@ def animate_result(result, path: str | os.PathLike, *, fps: int = 20, max_frames
     ax.plot(pose[:, 0], pose[:, 1], ls="--", lw=1.0, color=REFERENCE, alpha=0.5)
 
     # Above the bodies: a batch that has converged piles up into an opaque block.
-    tube = ax.add_patch(Circle(pose[0, :2], tr.precision, facecolor=to_rgba(TUBE, 0.2),
+    tube = ax.add_patch(Circle(pose[0, :2], bound[0], facecolor=to_rgba(TUBE, 0.2),
                                edgecolor=TUBE, lw=1.0, zorder=3.5))
     length = 0.6 * _size(polys)
     arrow = ax.quiver(pose[0, 0], pose[0, 1], 1.0, 0.0, angles="xy", scale_units="xy",
@@ -190,6 +201,7 @@ def animate_result(result, path: str | os.PathLike, *, fps: int = 20, max_frames
         for coll, p in zip(bodies, polys, strict=True):
             coll.set_verts(p[f])
         tube.set_center(pose[k, :2])
+        tube.set_radius(bound[k])
         arrow.set_offsets(pose[k, :2])
         arrow.set_UVC(np.cos(pose[k, 2]), np.sin(pose[k, 2]))
         if paths is not None:
@@ -338,7 +350,7 @@ def plot_plan(plan, path: str | os.PathLike | None = None, *, outlines: int = 16
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     err_ax.plot(run.t, run.errors.position, color=VEHICLE, lw=1.0, label="position error")
-    err_ax.axhline(tr.precision, color=LIMIT, ls="--", lw=1.0, label="precision")
+    err_ax.plot(run.t, run.bound(), color=LIMIT, ls="--", lw=1.0, label="bound")
     err_ax.set_ylabel("error to the plan [m]")
     err_ax.set_ylim(bottom=0.0)
     err_ax.legend(loc="upper right", fontsize="small")
@@ -367,6 +379,7 @@ def _draw_plane(ax, result, outlines: int) -> None:
     q = _robots(result.q, result.batch)
     tracked = _robots(result.tracked, result.batch)
     n = tracked.shape[1]
+    bound = result.bound()
     ax.plot(pose[:, 0], pose[:, 1], ls="--", lw=1.2, color=REFERENCE, label="reference")
     if n > 1:
         total = result.q.shape[1]
@@ -386,7 +399,7 @@ def _draw_plane(ax, result, outlines: int) -> None:
         # Faded at the start to solid at the end, so the direction of time reads at a glance.
         fade = np.linspace(1.0, 0.2, len(idx))[::-1]
         for j, k in enumerate(idx):
-            ax.add_patch(Circle(pose[k, :2], tr.precision, color=TUBE, alpha=0.12, lw=0,
+            ax.add_patch(Circle(pose[k, :2], bound[k], color=TUBE, alpha=0.12, lw=0,
                                 label=f"precision {tr.precision:g} m" if j == 0 else None))
             for b, (p, w) in enumerate(zip(polys, wheel, strict=True)):
                 last = j == len(idx) - 1 and b == body
@@ -427,12 +440,14 @@ def _draw_errors(pos_ax, head_ax, result) -> None:
         pos_ax.plot(t, pos[:, 0], color=VEHICLE, lw=1.2, label="position error")
         head_ax.plot(t, head[:, 0], color=VEHICLE, lw=1.2, label="heading error")
         head_ax.set_ylabel("heading error [deg]")
-    pos_ax.axhline(tr.precision, color=LIMIT, ls="--", lw=1.0, label="precision")
+    # The bound in force may vary in time (a tube that grows where the reference demands
+    # it), so it is a line over t, not a constant.
+    pos_ax.plot(t, result.bound(), color=LIMIT, ls="--", lw=1.0, label="bound")
     pos_ax.set_ylabel("position error [m]")
     pos_ax.set_ylim(bottom=0.0)
-    if isinstance(tr, TransverseTracker):  # a classical tracker has no tube
-        pos_ax.axhline(tr.tube.position_radius, color=TUBE, ls=":", lw=1.5,
-                       label="tube radius")
+    radius = getattr(getattr(tr, "tube", None), "position_radius", None)
+    if isinstance(tr, TransverseTracker) and radius is not None:  # a classical law: no tube
+        pos_ax.axhline(radius, color=TUBE, ls=":", lw=1.5, label="tube radius")
         bound = np.degrees(tr.tube.heading_bound)
         for sign in (1,) if result.batch else (1, -1):
             head_ax.axhline(sign * bound, color=TUBE, ls=":", lw=1.5,
@@ -458,14 +473,35 @@ def _draw_control(ax, result, i: int, name: str) -> None:
             ax.plot(t, commanded, color=VEHICLE, lw=0.8, ls=":", drawstyle=drawstyle,
                     label="commanded")
         ax.plot(t, w[:, 0], color=VEHICLE, lw=1.2, drawstyle=drawstyle, label=name)
-    if name in veh.limits:
-        bound = veh.limits[name]
-        ax.axhline(bound, color=LIMIT, ls="--", lw=1.0, label="limit")
-        ax.axhline(-bound, color=LIMIT, ls="--", lw=1.0)
+    _draw_limit(ax, veh, name)
     unit = UNITS.get(name)
     ax.set_ylabel(name if unit is None else f"{name} [{unit}]")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize="small")
+
+
+def _draw_steer(ax, result) -> None:
+    """The steering angle (a configuration component, not a control) and +-max_steer."""
+    veh, t = result.vehicle, result.t
+    steer = result.q[..., veh.config_names.index("steer")].reshape(len(t), -1)
+    if result.batch:
+        ax.fill_between(t, steer.min(axis=1), steer.max(axis=1), color=VEHICLE, alpha=0.25,
+                        lw=0, label=f"min..max over {steer.shape[1]} robots")
+        ax.plot(t, steer[:, 0], color=VEHICLE, lw=1.0, label="robot 1")
+    else:
+        ax.plot(t, steer[:, 0], color=VEHICLE, lw=1.2, label="steer")
+    _draw_limit(ax, veh, "steer")
+    ax.set_ylabel(f"steer [{UNITS['steer']}]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize="small")
+
+
+def _draw_limit(ax, vehicle, name: str) -> None:
+    """+-the vehicle's limit on ``name`` as dashed lines, if it has one."""
+    bound = getattr(vehicle.limits, LIMIT_OF.get(name, ""), None)
+    if bound is not None:
+        ax.axhline(bound, color=LIMIT, ls="--", lw=1.0, label=LIMIT_OF[name])
+        ax.axhline(-bound, color=LIMIT, ls="--", lw=1.0)
 
 
 # --- helpers -------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ of them exist, so a failed run leaves no partial output.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -18,8 +19,8 @@ import numpy as np
 from .errors import InputFileError
 from .simulate import Result
 
-__all__ = ["check_output_folder", "default_initial", "summary_table", "write_files",
-           "write_run"]
+__all__ = ["check_output_folder", "default_initial", "json_ready", "strict_json",
+           "summary_table", "write_files", "write_run"]
 
 
 def check_output_folder(directory) -> Path:
@@ -59,6 +60,29 @@ def default_initial(vehicle, ref_pose, offset=(-0.4, 0.3, 0.4)):
     # a train: put its tracked (last) axle, not the tractor, at the offset point
     q[:2] += q[:2] - vehicle.tracked_pose(q)[:2]
     return q
+
+
+def json_ready(value):
+    """``value`` with every NaN or infinity replaced by None (JSON's null) and numpy scalars
+    and arrays turned into Python numbers and lists, recursively through dicts, lists and
+    tuples: what strict JSON can hold."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def strict_json(value) -> str:
+    """``value`` as strict JSON text (RFC 8259: no NaN or Infinity, which many readers
+    refuse), two-space indented, with a final newline; non-finite numbers become null."""
+    return json.dumps(json_ready(value), indent=2, allow_nan=False) + "\n"
 
 
 def write_files(directory, writers: dict[str, Callable[[Path], object]]) -> list[Path]:
@@ -116,7 +140,7 @@ def write_run(result: Result, directory, *, animate: bool = False, name: str = "
     metrics = result.metrics() if metrics is None else metrics
     writers = {
         "trajectory.csv": result.to_csv,
-        "metrics.json": lambda p: p.write_text(json.dumps(metrics, indent=2) + "\n"),
+        "metrics.json": lambda p: p.write_text(strict_json(metrics)),
         f"{name}.png": result.plot,
     }
     if animate:
@@ -124,14 +148,20 @@ def write_run(result: Result, directory, *, animate: bool = False, name: str = "
     return write_files(directory, writers)
 
 
-def summary_table(rows: Sequence[tuple[str, Result]]) -> str:
-    """One line per run: precision, eps, settling, errors after the transient, effort."""
+def summary_table(rows: Sequence[tuple[str, Result]], transient: float | None = None) -> str:
+    """One line per run: precision, eps, settling, errors after the transient, controls
+    against the limits, and whether the bound held.
+
+    ``transient`` (s) is the time from which each run is judged (default its settling
+    time); the last line says which it was.
+    """
     width = max([22, *(len(label) for label, _ in rows)])
     head = (f"{'run':<{width}} {'prec':>5} {'eps':>7} {'settle':>7} {'max err':>8} {'rms err':>8} "
             f"{'max head':>8} {'max|u1|':>8} {'max|u2|':>8} {'holds':>5} {'wall':>6}")
     lines = [head, "-" * len(head)]
+    notes = []
     for label, res in rows:
-        m = res.metrics()
+        m = res.metrics(transient)
         c1, c2 = res.vehicle.control_names
         settle = "never" if m["settling_time"] is None else f"{m['settling_time']:.2f}"
         lines.append(
@@ -139,6 +169,13 @@ def summary_table(rows: Sequence[tuple[str, Result]]) -> str:
             f"{m['max_position_error']:8.4f} {m['rms_position_error']:8.4f} "
             f"{m['max_heading_error']:8.3f} {m[f'max_abs_{c1}']:8.2f} {m[f'max_abs_{c2}']:8.2f} "
             f"{'yes' if m['holds'] else 'NO':>5} {m['wall_time']:6.2f}")
-    lines.append("errors in m (heading in rad) after the transient; u1, u2 = "
-                 "(v, omega) or (v, steer_rate); wall = integration seconds")
+        notes.append(f"{label}: limits {res.vehicle.limits.describe()}"
+                     + ("" if m["status"] == "held"
+                        else f"; {m['status'].upper()}: {m['status_reason']}"))
+    judged = ("from the settling time" if transient is None
+              else f"from t0 + {transient:g} s (--transient)")
+    lines.append(f"errors in m (heading in rad) after the transient, judged against the bound "
+                 f"{judged}; u1, u2 = (v, omega) or (v, steer_rate); wall = integration "
+                 f"seconds")
+    lines += notes
     return "\n".join(lines)

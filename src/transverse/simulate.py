@@ -27,7 +27,8 @@ from ._validate import as_batch, positive
 from .errors import DomainError, NonFiniteError, ParameterError
 from .trackers import Tracker, reference_arrays
 
-__all__ = ["Result", "TrackingErrors", "simulate"]
+__all__ = ["LIMIT_TOLERANCE", "Result", "TrackingErrors", "control_rates", "limit_checks",
+           "simulate"]
 
 OUTPUT_RATE = 1000.0  # Hz, rows of a continuous run's output (chords for the constraint check)
 
@@ -98,6 +99,12 @@ class Result:
         """Whether several robots ran together (q has shape (T, N, dim))."""
         return self.q.ndim == 3
 
+    def bound(self) -> np.ndarray:
+        """The position-error bound in force at each time, (T,) m: :meth:`Tracker.bound`
+        (the precision, or wider where the tube grows), what ``holds`` is judged against."""
+        return np.broadcast_to(np.asarray(self.tracker.bound(self.t), dtype=float),
+                               self.t.shape)
+
     def metrics(self, transient: float | None = None) -> dict:
         """Summary figures, JSON-ready (the content of ``metrics.json``).
 
@@ -106,15 +113,24 @@ class Result:
         transient : float, optional
             Seconds after the start from which the after-transient figures are taken.
             Default: the settling time, the first time after which the position error stays
-            below the precision until the end (per robot; the latest for a batch). With
-            that default ``holds`` says only that the error settled; pass ``transient`` to
-            ask whether the precision held from a time of your choosing.
+            within the bound (:meth:`bound`) until the end (per robot; the latest for a
+            batch). With that default ``holds`` says only that the error settled; pass
+            ``transient`` to ask whether the bound held from a time of your choosing.
 
         Notes
         -----
-        ``holds`` says whether the precision was met from the transient to the end. If the
-        error never settles, ``settling_time`` is None, ``holds`` is False and the
-        after-transient figures are taken over the second half of the run.
+        ``holds`` says whether the position error stayed within the bound in force at each
+        time (:meth:`Tracker.bound`) from the transient to the end. If the error never
+        settles, ``settling_time`` is None, ``holds`` is False and the after-transient
+        figures are taken over the second half of the run.
+
+        ``status`` is ``"held"``, ``"not held"`` (the error left the bound after the
+        transient) or ``"failed"`` (a command beyond the vehicle's limits: the tracker
+        broke its design; a classical law clipped by the plant's saturation does), with
+        ``status_reason`` saying which and when (None when held). ``limit_violations``
+        counts, per limit, the samples whose commanded control, commanded rate of change
+        (by differences between samples) or configuration angle exceeds it by more than
+        :data:`LIMIT_TOLERANCE` relative; it is a check, zero for this library's trackers.
         """
         key = transient
         if key in self._metrics:
@@ -123,7 +139,8 @@ class Result:
         t = self.t
         pos, head = self.errors.position, self.errors.heading
         pos2 = pos.reshape(len(t), -1)
-        above = pos2 > tr.precision
+        bound = self.bound()
+        above = pos2 > bound[:, None]
         last_above = np.where(above.any(axis=0),
                               len(t) - 1 - np.argmax(above[::-1], axis=0), -1)
         settled = last_above < len(t) - 1
@@ -145,20 +162,41 @@ class Result:
         effort = np.sum(np.sum(w[:-1] ** 2, axis=-1) * dt.reshape(-1, *[1] * (w.ndim - 2)),
                         axis=0)
         residual = self.vehicle.constraint_residual(t, self.q)
-        names = self.vehicle.control_names
+        veh = self.vehicle
+        names = veh.control_names
+        rates = control_rates(t, self.commanded)
+        checks = limit_checks(veh, t, self.commanded, self.q)
+        violations = {name: int(np.count_nonzero(value > limit * (1 + LIMIT_TOLERANCE)))
+                      for name, (value, limit) in checks.items()}
+        holds = bool(np.all(pa <= bound[after].reshape(-1, *[1] * (pa.ndim - 1))))
+        status, reason = _status(t, pos2, bound, after, holds, checks, violations, veh)
+        angles = {}
+        if "steer" in veh.config_names:
+            angles["max_abs_steer"] = float(np.abs(self.q[..., veh.config_names.index("steer")]
+                                                   ).max())
+        if veh.hitches and hasattr(veh, "hitch_angles"):
+            angles["max_abs_hitch"] = float(np.abs(veh.hitch_angles(self.q)).max())
         out = {
             "precision": tr.precision,
             "eps": tr.describe().get("eps"),
-            "holds": bool(np.all(pa <= tr.precision)),
+            "status": status,
+            "status_reason": reason,
+            "holds": holds,
             "settling_time": settling,
             "transient_time": float(start - t[0]),
             "max_position_error": float(pa.max()),
             "rms_position_error": float(np.sqrt(np.mean(pa**2))),
             "max_heading_error": float(np.abs(ha).max()),
             "rms_heading_error": float(np.sqrt(np.mean(ha**2))),
+            "max_bound_after_transient": float(bound[after].max()),
             **{f"max_abs_{c}": float(np.abs(w[..., i]).max()) for i, c in enumerate(names)},
             **{f"max_abs_{c}_after_transient": float(np.abs(w[after][..., i]).max())
                for i, c in enumerate(names)},
+            **{f"max_abs_{c}_rate": (float(np.abs(rates[..., i]).max()) if len(rates)
+                                     else None) for i, c in enumerate(names)},
+            **angles,
+            "limits": veh.limits.as_dict(),
+            "limit_violations": violations,
             "control_effort": float(np.max(effort)),
             "saturated_fraction": float(np.mean(np.any(self.commanded != w, axis=-1))),
             "max_constraint_residual": float(np.abs(residual).max()),
@@ -167,7 +205,7 @@ class Result:
             "robots": int(self.q.shape[1]) if self.batch else 1,
             "wall_time": self.wall_time,
             "control_time_per_step": self.control_time,
-            "vehicle": self.vehicle.describe(),
+            "vehicle": veh.describe(),
             "controller": tr.describe(),
         }
         self._metrics[key] = out
@@ -179,17 +217,19 @@ class Result:
         k = self.alpha.shape[-1]
         header = ["t", *veh.config_names, *veh.control_names, "track_x", "track_y",
                   "track_theta", "ref_x", "ref_y", "ref_theta",
-                  *(f"alpha_{i + 1}" for i in range(k))]
+                  *(f"alpha_{i + 1}" for i in range(k)), "bound"]
         T = len(self.t)
+        lead = (*self.q.shape[:-1], 1)
+
+        def per_row(values):  # (T,) -> (T, [N,] 1): the same value for every robot
+            return np.broadcast_to(values.reshape(T, *[1] * (self.q.ndim - 2), 1), lead)
+
         ref = np.broadcast_to(self.reference.pose.reshape(T, *[1] * (self.q.ndim - 2), 3),
                               (*self.q.shape[:-1], 3))
-        tt = np.broadcast_to(self.t.reshape(T, *[1] * (self.q.ndim - 2), 1),
-                             (*self.q.shape[:-1], 1))
-        table = np.concatenate([tt, self.q, self.controls, self.tracked, ref, self.alpha],
-                               axis=-1)
+        table = np.concatenate([per_row(self.t), self.q, self.controls, self.tracked, ref,
+                                self.alpha, per_row(self.bound())], axis=-1)
         if self.batch:
-            robot = np.broadcast_to(np.arange(self.q.shape[1])[None, :, None],
-                                    (*self.q.shape[:-1], 1))
+            robot = np.broadcast_to(np.arange(self.q.shape[1])[None, :, None], lead)
             table = np.concatenate([robot, table], axis=-1).swapaxes(0, 1).reshape(
                 -1, table.shape[-1] + 1)
             header = ["robot", *header]
@@ -209,6 +249,79 @@ class Result:
         from .plotting import animate_result
 
         return animate_result(self, path, **kwargs)
+
+
+#: relative excess over a limit that counts as a violation in ``limit_violations``: what
+#: floating point leaves of a command the law put exactly on its limit
+LIMIT_TOLERANCE = 1e-9
+
+
+def control_rates(t: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """dw/dt by differences between samples, (T-1, [N,] m): the rate of change of held
+    controls from one sample to the next (what an actuator's acceleration limit bounds)."""
+    dt = np.diff(t).reshape(-1, *[1] * (w.ndim - 1))
+    return np.diff(w, axis=0) / dt
+
+
+def limit_checks(vehicle, t: np.ndarray, commanded: np.ndarray, q: np.ndarray
+                 ) -> dict[str, tuple[np.ndarray, float]]:
+    """Per limit the vehicle has: (the absolute quantity it bounds, per sample or per
+    interval between samples, and the limit).
+
+    Controls and their rates are the commanded ones (what a tracker asked for, before any
+    saturation: a check of the tracker, not of the plant); the steering and hitch angles
+    come from the configuration q. ``wheel_track`` is a dimension, not a limit.
+    """
+    lim = vehicle.limits
+    names = vehicle.control_names
+    w = np.asarray(commanded, dtype=float)
+    rates = control_rates(t, w)
+
+    def part(a, name):
+        return np.abs(a[..., names.index(name)])
+
+    def wheels(a):  # the faster wheel's rim speed |v| + |omega| track / 2
+        return part(a, "v") + part(a, "omega") * lim.wheel_track / 2
+
+    quantities = {
+        "max_speed": lambda: part(w, "v"),
+        "max_turn_rate": lambda: part(w, "omega"),
+        "max_steer_rate": lambda: part(w, "steer_rate"),
+        "max_wheel_speed": lambda: wheels(w),
+        "max_accel": lambda: part(rates, "v"),
+        "max_turn_accel": lambda: part(rates, "omega"),
+        "max_wheel_accel": lambda: wheels(rates),
+        "max_steer": lambda: np.abs(q[..., vehicle.config_names.index("steer")]),
+        "max_hitch": lambda: np.abs(vehicle.hitch_angles(q)).max(axis=-1),
+    }
+    return {name: (quantities[name](), limit) for name, limit in lim.as_dict().items()
+            if name in quantities}
+
+
+def _status(t, pos, bound, after, holds, checks, violations, vehicle):
+    """("held" | "not held" | "failed", the reason or None) of a run's metrics."""
+    from .vehicles.limits import LIMIT_UNITS
+
+    broken = [name for name, count in violations.items() if count]
+    if broken:
+        name = broken[0]
+        value, limit = checks[name]
+        flat = value.reshape(len(value), -1)
+        k = int(np.argmax(np.any(flat > limit * (1 + LIMIT_TOLERANCE), axis=1)))
+        # a rate is measured over the interval that ends at sample k + 1
+        when = t[k + 1] if len(value) < len(t) else t[k]
+        unit = LIMIT_UNITS[name]
+        more = f" (and {', '.join(broken[1:])})" if len(broken) > 1 else ""
+        return "failed", (f"{name} {limit:g} {unit} exceeded at {violations[name]} "
+                          f"sample(s), first at t = {when:.4g} s, peak {value.max():.4g} "
+                          f"{unit}{more}")
+    if holds:
+        return "held", None
+    over = (pos > bound[:, None]) & after[:, None]
+    k = int(np.argmax(over.any(axis=1)))
+    return "not held", (f"position error {pos[k].max():.4g} m above the bound "
+                        f"{bound[k]:.4g} m at t = {t[k]:.4g} s, after the transient "
+                        f"(t >= {t[after][0]:.4g} s)")
 
 
 #: robot-steps a sampled-data run may record (about 1 GB of arrays for a unicycle)

@@ -6,9 +6,15 @@ solves, over a horizon of N steps of dt seconds, the optimal-control problem
     min  sum_{k=0}^{N-1} [ w_u |u_k - u_r,k|^2 + w_du |u_k - u_{k-1}|^2 ]
        + sum_{k=1}^{N} c_k [ w_p |p_k - p_r,k|^2 + w_th (1 - cos(theta_k - theta_r,k)) ]
     s.t. x_{k+1} = RK4(x_k, u_k, dt),  x_0 = q,  |v_k| <= v_max,  |omega_k| <= omega_max,
+         |C u_k| <= b,  |D (u_k - u_{k-1})| <= e dt_k,
 
 with c_k = 1 and c_N = ``terminal`` (the terminal cost), u_{-1} the control applied at the
-previous step (on a run's first step, the reference's feedforward), and u_r = (a_r, omega_r)
+previous step (on a run's first step, the reference's feedforward), |C u| <= b the
+vehicle's limits on the controls beyond the box (a differential drive's wheel-speed diamond
+|v +- omega track / 2| <= max_wheel_speed), |D u'| <= e its acceleration limits (max_accel,
+max_turn_accel, the wheels' max_wheel_accel) with dt_k = dt between the horizon's
+intervals and the time since the previous step for u_0 (none on a run's first step), and
+u_r = (a_r, omega_r)
 the reference's forward speed and turn rate (the sideways part b_r of a reference that
 slides is beyond the unicycle, as for every baseline); it applies u_0 until the next step
 (receding horizon). The problem is posed by multiple shooting (the states at the nodes are
@@ -106,8 +112,10 @@ class MPCTracker(BaselineTracker):
         Their length, seconds: the horizon spans N dt (1 s by default). It need not equal
         the control period; the warm start shifts by the whole intervals elapsed.
     max_speed, max_turn_rate : float
-        Hard bounds on |v| (m/s) and |omega| (rad/s). A vehicle with tighter actuator
-        limits bounds them further.
+        Hard bounds on |v| (m/s) and |omega| (rad/s), besides the vehicle's limits: the
+        vehicle's ``max_speed`` and ``max_turn_rate`` bound them further, its wheel-speed
+        and acceleration limits are constraints of the horizon problem too (see the module
+        docstring), and the command applied is within all of them exactly.
     weights : (float, float, float, float)
         (w_p, w_th, w_u, w_du): position error (per m^2), heading error (per unit of
         1 - cos, i.e. about w_th / 2 per rad^2 near zero), control deviation from the
@@ -201,6 +209,11 @@ class MPCTracker(BaselineTracker):
         limits = self.vehicle.limits
         self.bounds = {"v": min(speed, limits.max_speed or math.inf),
                        "omega": min(turn, limits.max_turn_rate or math.inf)}
+        names = self.vehicle.control_names
+        C, b = limits.control_rows(names)
+        boxed = np.count_nonzero(C, axis=1) == 1  # the box is the bounds above
+        self._rows, self._rhs = C[~boxed], b[~boxed]  # the diamond of the wheels, if any
+        self._rate_rows, self._rate_rhs = limits.rate_rows(names)
         self.gains = {"horizon": self.horizon, "dt": self.dt,
                       **dict(zip(("w_position", "w_heading", "w_controls", "w_rate"),
                                  self.weights, strict=True)),
@@ -231,13 +244,18 @@ class MPCTracker(BaselineTracker):
         u_prev = ca.SX.sym("u_prev", 2)
         blocks = ca.reshape(w, _BLOCK, N)
         U, X = blocks[:2, :], blocks[2:, :]
+        C, D = ca.DM(self._rows), ca.DM(self._rate_rows)
         # The cost as a sum of squares r'r, which gives the Gauss-Newton Hessian 2 J'J:
         # 1 - cos(e) = |(cos th - cos th_r, sin th - sin th_r)|^2 / 2 exactly.
         residuals, gaps = [], []
         state, last = q0, u_prev
         for k in range(N):
             uk, xk = U[:, k], X[:, k]
-            gaps.append(xk - rk4(state, uk))
+            # Per interval, one block of constraints: the shooting gap (= 0), the limits'
+            # rows on u_k and on its change (two-sided bounds, set per call in _g_bounds);
+            # in blocks, the multipliers of a warm start shift with the plan.
+            gaps.append(ca.vertcat(xk - rk4(state, uk), ca.mtimes(C, uk),
+                                   ca.mtimes(D, uk - last)))
             c = self.terminal if k == N - 1 else 1.0
             th, th_r = xk[2], pose[2, k]
             residuals += [math.sqrt(c * w_p) * (xk[:2] - pose[:2, k]),
@@ -267,7 +285,17 @@ class MPCTracker(BaselineTracker):
         bound = np.array([self.bounds["v"], self.bounds["omega"], np.inf, np.inf, np.inf])
         self._ubx = np.tile(bound, N)
         self._lbx = -self._ubx
-        self._zeros_g = np.zeros(3 * N)
+        self._g_block = 3 + len(self._rhs) + len(self._rate_rhs)
+
+    def _g_bounds(self, elapsed: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg): the gaps zero, |C u_k| <= b, |D (u_k - u_{k-1})| <= e dt_k with dt_k
+        the time since the previous command for k = 0 (unbounded on a run's first step)."""
+        rate = np.tile(self._rate_rhs * self.dt, (self.horizon, 1))
+        rate[0] = np.inf if elapsed is None else self._rate_rhs * elapsed
+        ub = np.hstack([np.zeros((self.horizon, 3)),
+                        np.tile(self._rhs, (self.horizon, 1)), rate])
+        lb = -ub
+        return lb.ravel(), ub.ravel()
 
     # --- the controller's state -----------------------------------------------------------
     def reset(self, alpha=None) -> None:
@@ -277,6 +305,7 @@ class MPCTracker(BaselineTracker):
     def _forget(self) -> None:
         self._plan = None  # (t, w, lam_x, lam_g) of the last solved step
         self._u_last = None
+        self._t_last = None  # time of the last command (None: a run's first step)
         self.failures = 0
         self.solve_times: list[float] = []
         self.iterations: list[int] = []
@@ -310,11 +339,13 @@ class MPCTracker(BaselineTracker):
         twist_r = body_twist(ref.pose, ref.velocity)
         u_ref = twist_r[:, (0, 2)]  # (a_r, omega_r): the forward part, as for every baseline
         if self._u_last is None:
-            self._u_last = self._clip(u_ref[0])
+            self._u_last = self._within(u_ref[0])
+        elapsed = None if self._t_last is None else t - self._t_last
         p = np.concatenate([x0, ref.pose[1:].ravel(), u_ref[:-1].ravel(), self._u_last])
         guess = self._guess(t, x0, u_ref)
-        args = {"p": p, "lbx": self._lbx, "ubx": self._ubx, "lbg": self._zeros_g,
-                "ubg": self._zeros_g, "x0": guess[0]}
+        lbg, ubg = self._g_bounds(elapsed)
+        args = {"p": p, "lbx": self._lbx, "ubx": self._ubx, "lbg": lbg, "ubg": ubg,
+                "x0": guess[0]}
         if guess[1] is not None:
             args["lam_x0"], args["lam_g0"] = guess[1], guess[2]
         tic = time.perf_counter()
@@ -338,8 +369,9 @@ class MPCTracker(BaselineTracker):
                 f"the MPC's {self.solver} failed on the first step (t = {t:g}, q = "
                 f"{x0.round(4).tolist()}): {stats.get('return_status', 'unknown status')}; "
                 f"try another solver, more iterations or a longer horizon")
-        u = self._clip(u)  # the solver meets the bounds to its tolerance, the plant exactly
-        self._u_last = u
+        # the solver meets the constraints to its tolerance, the command meets them exactly
+        u = self._within(u, elapsed)
+        self._u_last, self._t_last = u, t
         return u.reshape(*q.shape[:-1], 2), np.zeros((*q.shape[:-1], 0))
 
     def _converged(self, stats, sol, w) -> bool:
@@ -364,6 +396,23 @@ class MPCTracker(BaselineTracker):
         bv, bw = self.bounds["v"], self.bounds["omega"]
         return np.array([min(max(u[0], -bv), bv), min(max(u[1], -bw), bw)])
 
+    def _within(self, u, elapsed: float | None = None) -> np.ndarray:
+        """u moved exactly into the constraints: clipped to the box, shrunk along itself
+        into |C u| <= b, then, after ``elapsed`` seconds, moved from the previous command
+        towards it only as far as |D (u - u_last)| <= e elapsed allows. Both polytopes are
+        convex and hold 0 and the previous command, so the last step keeps the first."""
+        u = self._clip(u)
+        if len(self._rhs):
+            load = np.max(np.abs(self._rows @ u) / self._rhs)
+            if load > 1:
+                u = u / load
+        if elapsed is not None and len(self._rate_rhs):
+            change = u - self._u_last
+            load = np.max(np.abs(self._rate_rows @ change) / (self._rate_rhs * elapsed))
+            if load > 1:
+                u = self._u_last + change / load
+        return u
+
     def _guess(self, t, x0, u_ref):
         """Initial point for the solver: the previous plan shifted by the whole intervals
         elapsed since it, its tail held; on a first step, the feedforward rolled out."""
@@ -378,10 +427,24 @@ class MPCTracker(BaselineTracker):
         # controls out from the measured state so that the guess meets the dynamics.
         w = _rollout(x0, w[:, :2], self.dt)
         lam_x = _shift(lam_x.reshape(N, _BLOCK), shift).ravel()
-        lam_g = _shift(lam_g.reshape(N, 3), shift).ravel()
+        lam_g = _shift(lam_g.reshape(N, self._g_block), shift).ravel()
         return w, lam_x, lam_g
 
     # --- reporting ------------------------------------------------------------------------
+    def _constraints_text(self) -> list[str]:
+        """The vehicle's limits beyond the box, as the horizon problem states them."""
+        lim = self.vehicle.limits
+        out = []
+        if len(self._rhs):
+            out.append(f"|v +- omega {lim.wheel_track / 2:g}| <= {lim.max_wheel_speed:g} m/s")
+        for name, what in (("max_accel", "|v'|"), ("max_turn_accel", "|omega'|")):
+            if getattr(lim, name) is not None:
+                out.append(f"{what} <= {getattr(lim, name):g}")
+        if lim.max_wheel_accel is not None:
+            out.append(f"|v' +- omega' {lim.wheel_track / 2:g}| <= {lim.max_wheel_accel:g} "
+                       f"m/s^2")
+        return out
+
     def _solver_text(self) -> str:
         name = self.solver
         if name == "sqpmethod":
@@ -396,6 +459,7 @@ class MPCTracker(BaselineTracker):
                                     self.weights, strict=True)),
                 "terminal": self.terminal,
                 "bounds": {"v": self.bounds["v"], "omega": self.bounds["omega"]},
+                "constraints": self._constraints_text(),
                 "solver": self._solver_text(),
                 "failures": self.failures}
 

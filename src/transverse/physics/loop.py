@@ -14,9 +14,12 @@ give (:data:`DEMAND_MARGIN` times), the reference is refused with the figures, r
 run into saturation. The controller's initial angles are chosen by
 :meth:`Tracker.initial_alpha_for` on the first measurement.
 
-Saturation is the simulator's: setpoints go to MuJoCo unclipped, which clamps them to each
-actuator's ``ctrlrange``, and motor torques are limited by ``forcerange``. The kinematic
-vehicle's own ``limits`` are not applied.
+The tracker's vehicle must carry the robot's limits, read from the MJCF's actuators
+(:attr:`Robot.limits`; build it with :func:`~transverse.physics.vehicle_for`): a tracker
+keeps its commands within its vehicle's limits, so they are then within what the motors
+give, and a vehicle that allows more than the model is refused. Saturation is still the
+simulator's: setpoints go to MuJoCo unclipped, which clamps them to each actuator's
+``ctrlrange``, and motor torques are limited by ``forcerange``.
 """
 
 from __future__ import annotations
@@ -59,7 +62,8 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
         physics_rate: float = 1000.0, noise: float = 0.0, heading_noise: float | None = None,
         steer_noise: float = 0.0, measurement_delay: float = 0.0, control_delay: float = 0.0,
         friction: float = 1.0, seed: int = 0, q0=None, t0: float | None = None,
-        alpha0=None, midpoint: bool = True, check_demand: bool = True) -> PhysicsResult:
+        alpha0=None, midpoint: bool = True, check_demand: bool = True,
+        check_limits: bool = True) -> PhysicsResult:
     """Run ``tracker`` on a MuJoCo robot following ``reference``.
 
     Parameters
@@ -105,6 +109,10 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
     check_demand : bool
         Run the tracker's kinematic loop first and refuse a reference it cannot follow
         within the model's actuator limits (see :data:`DEMAND_MARGIN`).
+    check_limits : bool
+        Refuse a tracker whose vehicle allows more than the model's limits
+        (:meth:`Robot.check_vehicle`); False to drive the robot with a tracker built for
+        other limits (and see the simulator saturate).
 
     Returns
     -------
@@ -116,7 +124,8 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
         The model file is missing, does not compile, or lacks an element the loop needs.
     ParameterError
         Bad settings, a model whose dimensions differ from the tracker's vehicle, a
-        reference faster than the model's motors can go, or one for which the tracker, on
+        tracker's vehicle with looser limits than the model's, a reference faster than the
+        model's motors can go, or one for which the tracker, on
         its kinematic model, asks for more than the actuators give after its transient (a
         car asked to move sideways within a tight tube).
     DomainError
@@ -136,6 +145,8 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
     D = _steps(control_delay, physics_rate, "control_delay")
     mj_model = load_model(path, timestep=1.0 / physics_rate, friction=friction)
     robot = robot_for(veh, mj_model, path)
+    if check_limits:
+        robot.check_vehicle(veh)
 
     start = float(reference.t0 if t0 is None else t0)
     if duration is None:

@@ -50,15 +50,16 @@ def model_path(model: str | os.PathLike, kind: str) -> Path:
     return Path(model)
 
 
-def load_model(path: Path, *, timestep: float, friction: float = 1.0) -> mujoco.MjModel:
+def load_model(path: Path, *, timestep: float | None, friction: float = 1.0
+               ) -> mujoco.MjModel:
     """Compile ``path`` with the given physics step and friction scale.
 
     Parameters
     ----------
     path : Path
         MJCF file.
-    timestep : float
-        Physics step, seconds; replaces the file's ``<option timestep>``.
+    timestep : float or None
+        Physics step, seconds; replaces the file's ``<option timestep>`` (None keeps it).
     friction : float
         Scale of every geom's sliding friction (1 = the file's; MuJoCo takes the larger of
         two geoms' coefficients, so scaling all of them scales every contact's).
@@ -76,7 +77,8 @@ def load_model(path: Path, *, timestep: float, friction: float = 1.0) -> mujoco.
     except (ValueError, mujoco.FatalError) as exc:
         message = " ".join(str(exc).split())
         raise InputFileError(f"{path}: MuJoCo cannot load the model: {message}") from None
-    model.opt.timestep = positive(timestep, "physics step")
+    if timestep is not None:
+        model.opt.timestep = positive(timestep, "physics step")
     model.geom_friction[:, 0] *= friction
     return model
 

@@ -16,15 +16,23 @@ the step, not from ``xpos`` / ``xquat``, which it leaves at the step's start.
 from __future__ import annotations
 
 import math
+from os import PathLike
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from ..errors import InputFileError, ParameterError
-from .model import element_id, symmetric_range, wheel_radius
+from ..vehicles import Limits
+from .model import element_id, load_model, model_path, symmetric_range, wheel_radius
 
-__all__ = ["CarRobot", "DiffDriveRobot", "Robot", "robot_for"]
+__all__ = ["ACCEL_FRACTION", "CarRobot", "DiffDriveRobot", "Robot", "model_limits",
+           "robot_for", "vehicle_for"]
+
+ACCEL_FRACTION = 0.9
+"""The share of the stall-torque acceleration (torque / (radius x mass)) taken as the
+acceleration limit: a velocity servo at its torque limit has nothing left to hold the speed
+with, so a tracker that plans for all of it saturates the motors at every speed change."""
 
 _BODY, _JOINT = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_JOINT
 _ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
@@ -54,6 +62,9 @@ class Robot:
         Driven wheels' radius, m.
     top_speed : float
         Largest forward speed the drive can be asked for (no-load wheel speed x radius).
+    limits : Limits
+        The robot's limits as the kinematic vehicle's, read from the MJCF's actuators (see
+        each subclass): the limits the tracker's vehicle must carry on this robot.
     slip_names, lateral_slip_names : tuple of str
         Columns of :meth:`motion`'s slip results.
     """
@@ -62,6 +73,7 @@ class Robot:
     lateral_slip_names: tuple[str, ...]
     radius: float
     top_speed: float
+    limits: Limits
 
     def __init__(self, model: mujoco.MjModel, path: Path) -> None:
         self.model, self.path = model, path
@@ -197,10 +209,46 @@ class Robot:
         """The peaks of :meth:`demand` (fractions) in words and units, against the limits."""
         raise NotImplementedError
 
+    @property
+    def mass(self) -> float:
+        """The whole robot's mass, kg (the chassis body's subtree)."""
+        return float(self.model.body_subtreemass[self.chassis])
+
+    def _stall_accel(self, actuators) -> float | None:
+        """ACCEL_FRACTION x the acceleration the actuators' torque limits give the robot at
+        the rim of its driven wheels, m/s^2; None if one of them has no torque limit."""
+        if not all(self.model.actuator_forcelimited[a] for a in actuators):
+            return None
+        torque = sum(symmetric_range(self.model, self.path, a, "forcerange")
+                     for a in actuators)
+        return ACCEL_FRACTION * torque / (self.radius * self.mass)
+
+    def check_vehicle(self, vehicle) -> None:
+        """Raise ParameterError if ``vehicle`` (the tracker's) allows more than this robot:
+        each of :attr:`limits` must be set on it and be no larger (``wheel_track`` equal).
+
+        A tracker keeps its commands within its vehicle's limits by design; on a robot
+        whose actuators give less, that design would be for the wrong machine.
+        """
+        own = vehicle.limits
+        for name, value in self.limits.as_dict().items():
+            theirs = getattr(own, name)
+            if name == "wheel_track":
+                ok = theirs is not None and abs(theirs - value) <= _DIMENSION_TOL
+            else:
+                ok = theirs is not None and theirs <= value * (1 + 1e-9)
+            if not ok:
+                given = "none" if theirs is None else f"{theirs:g}"
+                raise ParameterError(
+                    f"the tracker's {vehicle.kind} has {name} {given} but {self.path.name} "
+                    f"gives {value:.4g}: build the tracker on the model's vehicle, "
+                    f"physics.vehicle_for({vehicle.kind!r}) (its limits are read from the "
+                    f"MJCF), tightening them if you wish")
+
     def describe(self) -> dict:
         """Model parameters, for ``metrics.json``."""
         m = self.model
-        return {"file": str(self.path), "mass": float(m.body_subtreemass[self.chassis]),
+        return {"file": str(self.path), "mass": self.mass,
                 "wheel_radius": self.radius, "top_speed": self.top_speed,
                 "timestep": float(m.opt.timestep),
                 "integrator": mujoco.mjtIntegrator(m.opt.integrator).name[len("mjINT_"):],
@@ -212,22 +260,33 @@ class DiffDriveRobot(Robot):
     velocity actuators ``left_motor`` / ``right_motor`` (setpoints in rad/s).
 
     omega_l,r = (v -/+ omega track / 2) / r, the track being the wheels' distance.
+
+    Its :attr:`limits`: each wheel's rim speed ``max_wheel_speed`` = the motors' ctrlrange x
+    the wheel radius, on the ``wheel_track`` between the wheel bodies; ``max_speed`` the
+    same (both wheels at full speed) and ``max_turn_rate`` = max_wheel_speed / (track / 2)
+    (turning on the spot); ``max_wheel_accel`` = :data:`ACCEL_FRACTION` x both motors'
+    stall torque (forcerange) / (radius x the robot's mass).
     """
 
     slip_names = ("left", "right")
     lateral_slip_names = ("axle",)
 
-    def __init__(self, model, path, vehicle) -> None:
+    def __init__(self, model, path, vehicle=None) -> None:
         super().__init__(model, path)
         self._driven(("left_wheel", "right_wheel"))
         self.track = float(self._offsets[0][1] - self._offsets[1][1])
-        if abs(self.track - vehicle.width) > _DIMENSION_TOL:
+        if vehicle is not None and abs(self.track - vehicle.width) > _DIMENSION_TOL:
             raise ParameterError(f"{path}: track {self.track:g} m differs from the unicycle's "
                                  f"width {vehicle.width:g} m")
         self._act = [element_id(model, path, _ACT, f"{side}_motor", "actuator")
                      for side in ("left", "right")]
         self._wmax = min(symmetric_range(model, path, a, "ctrlrange") for a in self._act)
         self.top_speed = self._wmax * self.radius
+        self.limits = Limits(max_speed=self.top_speed,
+                             max_turn_rate=self.top_speed / (self.track / 2),
+                             max_wheel_speed=self.top_speed,
+                             max_wheel_accel=self._stall_accel(self._act),
+                             wheel_track=self.track)
 
     def setpoints(self, w) -> np.ndarray:
         v, half = float(w[0]), float(w[1]) * self.track / 2
@@ -282,18 +341,22 @@ class CarRobot(Robot):
     setpoint v / r) and ``steering`` (an ``intvelocity`` servo: its setpoint is the
     steering rate, which MuJoCo integrates into a position target clamped to its
     actrange, followed by a position loop of finite torque).
+
+    Its :attr:`limits`: ``max_speed`` = the drive's ctrlrange x the wheel radius,
+    ``max_accel`` = :data:`ACCEL_FRACTION` x its forcerange / (radius x the robot's mass),
+    ``max_steer`` the steering servo's actrange, ``max_steer_rate`` its ctrlrange.
     """
 
     slip_names = ("rear_left", "rear_right")
     lateral_slip_names = ("rear_axle", "front_axle")
 
-    def __init__(self, model, path, vehicle) -> None:
+    def __init__(self, model, path, vehicle=None) -> None:
         super().__init__(model, path)
         self._driven(("rear_left_wheel", "rear_right_wheel"))
         _, self._steer_q, self._steer_v = self._joint("steer")
         front = element_id(model, path, _BODY, "front_axle", "body")
         self.wheelbase = float(self._offset(front)[0])
-        if abs(self.wheelbase - vehicle.wheelbase) > _DIMENSION_TOL:
+        if vehicle is not None and abs(self.wheelbase - vehicle.wheelbase) > _DIMENSION_TOL:
             raise ParameterError(f"{path}: wheelbase {self.wheelbase:g} m differs from the "
                                  f"car's {vehicle.wheelbase:g} m")
         self._drive = element_id(model, path, _ACT, "drive", "actuator")
@@ -304,8 +367,17 @@ class CarRobot(Robot):
         self._act_index = int(model.actuator_actadr[self._steering])
         self._wmax = symmetric_range(model, path, self._drive, "ctrlrange")
         self.max_steer_rate = symmetric_range(model, path, self._steering, "ctrlrange")
-        self.max_steer = float(model.actuator_actrange[self._steering, 1])
+        lo, hi = (float(v) for v in model.actuator_actrange[self._steering])
+        if not (model.actuator_actlimited[self._steering] and 0 < hi < math.pi / 2
+                and abs(lo + hi) <= 1e-9 * hi):
+            raise InputFileError(f"{path}: actuator 'steering' needs a symmetric actrange "
+                                 f"(-b b) with 0 < b < pi/2 (the steering angle's limit); "
+                                 f"it has [{lo:g}, {hi:g}]")
+        self.max_steer = hi
         self.top_speed = self._wmax * self.radius
+        self.limits = Limits(max_speed=self.top_speed,
+                             max_accel=self._stall_accel([self._drive]),
+                             max_steer=self.max_steer, max_steer_rate=self.max_steer_rate)
 
     def place(self, data, q):
         super().place(data, q)
@@ -370,9 +442,59 @@ class CarRobot(Robot):
 
 
 def robot_for(vehicle, model: mujoco.MjModel, path: Path) -> Robot:
-    """The adapter for ``vehicle``'s kind (checks the model's names and dimensions)."""
-    if vehicle.kind == "unicycle":
-        return DiffDriveRobot(model, path, vehicle)
-    if vehicle.kind == "car":
-        return CarRobot(model, path, vehicle)
-    raise ParameterError(f"the physics loop drives a unicycle or a car, not a {vehicle.kind}")
+    """The adapter for ``vehicle``'s kind (checks the model's names, and the vehicle's
+    dimensions against the model's); ``vehicle`` may be a kind's name ("unicycle", "car"),
+    which checks no dimensions."""
+    kind = vehicle if isinstance(vehicle, str) else vehicle.kind
+    given = None if isinstance(vehicle, str) else vehicle
+    if kind == "unicycle":
+        return DiffDriveRobot(model, path, given)
+    if kind == "car":
+        return CarRobot(model, path, given)
+    raise ParameterError(f"the physics loop drives a unicycle or a car, not a {kind}")
+
+
+def _model_robot(kind: str, model) -> Robot:
+    path = model_path(model, kind)
+    return robot_for(kind, load_model(path, timestep=None), path)
+
+
+def model_limits(kind: str = "unicycle", model: str | PathLike = "auto") -> Limits:
+    """The limits of the MuJoCo robot for ``kind``, read from its MJCF (:attr:`Robot.limits`).
+
+    Parameters
+    ----------
+    kind : {"unicycle", "car"}
+    model : str or path-like
+        ``"auto"`` (the shipped model), a shipped model's name, or an MJCF file (see
+        :func:`~transverse.physics.model_path`).
+    """
+    return _model_robot(kind, model).limits
+
+
+def vehicle_for(kind: str = "unicycle", model: str | PathLike = "auto", **params):
+    """The kinematic vehicle of a MuJoCo robot: its dimensions (the unicycle's width is the
+    wheel track, the car's wheelbase the axles' distance) and its limits read from the
+    MJCF, never typed twice. The vehicle to build the tracker of a physics run on.
+
+    Parameters
+    ----------
+    kind : {"unicycle", "car"}
+    model : str or path-like
+        As :func:`model_limits`.
+    **params
+        The vehicle constructor's other arguments (``length``, ``width`` of a car); a
+        limit given here (``max_speed=1.0``) replaces the model's, to ask the tracker for
+        less than the robot can do.
+    """
+    from ..vehicles import make_vehicle
+
+    if "limits" in params:
+        raise ParameterError("vehicle_for takes its limits from the model; give single "
+                             "limits (max_speed=...) to tighten them")
+    robot = _model_robot(kind, model)
+    if kind == "unicycle":
+        params.setdefault("width", robot.track)
+    else:
+        params.setdefault("wheelbase", robot.wheelbase)
+    return make_vehicle(kind, limits=robot.limits, **params)

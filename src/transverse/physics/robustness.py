@@ -21,6 +21,7 @@ from ..references import Reference
 from ..simulate import simulate
 from ..trackers import Tracker
 from .loop import run
+from .robots import vehicle_for
 
 __all__ = ["CONDITIONS", "LOW_FRICTION", "Condition", "format_table", "robustness_table"]
 
@@ -63,6 +64,7 @@ def robustness_table(vehicles: Sequence[tuple[str, float, float]] = (
     Parameters
     ----------
     vehicles : sequence of (kind, precision, control rate Hz)
+        Each tracker is built on the model's vehicle (:func:`vehicle_for`: its limits).
     references : sequence of str
         Built-in references; each run starts on the reference's initial pose (steer 0).
     conditions : sequence of Condition
@@ -83,7 +85,7 @@ def robustness_table(vehicles: Sequence[tuple[str, float, float]] = (
     rows = []
     for kind, precision, rate in vehicles:
         for ref in references:
-            tracker = Tracker.for_vehicle(kind, precision)
+            tracker = Tracker.for_vehicle(vehicle_for(kind), precision)
             q0 = _start(tracker, ref)
             try:
                 kin = simulate(tracker, ref, q0, duration, rate=rate, midpoint=True,
@@ -93,7 +95,7 @@ def robustness_table(vehicles: Sequence[tuple[str, float, float]] = (
                 kin_error = np.nan
             refused = None
             for i, cond in enumerate(conditions):
-                tracker = Tracker.for_vehicle(kind, precision)
+                tracker = Tracker.for_vehicle(vehicle_for(kind), precision)
                 row = {"vehicle": kind, "reference": ref, "condition": cond.label,
                        "precision": precision, "rate": rate, "kinematic_error": kin_error,
                        "kinematic_ratio": kin_error / precision, "failure": None}

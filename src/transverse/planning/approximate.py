@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -137,6 +136,7 @@ class PlanResult:
         heading_err = (end[2] - self.goal[2] + math.pi) % (2 * math.pi) - math.pi
         goal_err = float(np.hypot(*(end[:2] - self.goal[:2])))
         tr = run.tracker
+        tracked_run = run.metrics()
         return {
             "map": self.map.name,
             "start": self.start.tolist(),
@@ -158,6 +158,8 @@ class PlanResult:
             "max_constraint_residual": ver.max_constraint_residual,
             "max_abs_controls": {c: float(np.abs(run.controls[:, i]).max())
                                  for i, c in enumerate(run.vehicle.control_names)},
+            "limits": run.vehicle.limits.as_dict(),
+            "limit_violations": tracked_run["limit_violations"],
             "planner": self.geometric.planner,
             "timings": dict(self.timings),
             "vehicle": run.vehicle.describe(),
@@ -177,12 +179,12 @@ class PlanResult:
 
     def write(self, directory) -> list[Path]:
         """``trajectory.csv``, ``metrics.json`` and ``plan.png``, all or none."""
-        from ..report import write_files
+        from ..report import strict_json, write_files
 
         metrics = self.metrics()
         return write_files(directory, {
             "trajectory.csv": self.to_csv,
-            "metrics.json": lambda p: p.write_text(json.dumps(metrics, indent=2) + "\n"),
+            "metrics.json": lambda p: p.write_text(strict_json(metrics)),
             "plan.png": self.plot,
         })
 
