@@ -163,10 +163,15 @@ class Tracker(ABC):
         if (q.ndim > 1 or self.alpha.ndim > 1) and self.alpha.shape[:-1] != q.shape[:-1]:
             raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
                              f"{self.alpha.shape[:-1]}; call reset() between runs")
+        # the command being held and the time it will have been held: what this sample's
+        # change is measured against (a law may keep its accelerations by design)
+        self._previous = (self._last_w if self._last_w is not None
+                          else np.zeros(self.vehicle.n_controls), period)
         if hold is None:
             w, self._alpha_dot = self.evaluate(t, q, self.alpha, pose, twist)
         else:
             w, self._alpha_dot = self.held_controls(t, q, self.alpha, pose, twist, hold)
+        self._previous = None
         w = self.deliverable(w, period)
         self._last_t = t
         self._last_w = w
@@ -230,6 +235,7 @@ class Tracker(ABC):
         self.alpha = None if alpha is None else as_batch(alpha, self.n_angles, "alpha").copy()
         self._last_t = None
         self._last_w = None
+        self._previous = None
         self._alpha_dot = None
 
     def start(self, t: float, q, ref_pose) -> None:  # noqa: B027 (a hook: most need none)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Rows", "bounded_controls", "largest_step", "toward"]
+__all__ = ["Rows", "bounded_controls", "largest_step", "scale_interval", "toward"]
 
 
 @dataclass(frozen=True)
@@ -78,6 +78,22 @@ def largest_step(base: np.ndarray, direction: np.ndarray, rows: Rows) -> np.ndar
     tol = 1e-12 * (np.abs(rows.lo) + np.abs(rows.hi)) + 1e-300
     inside = np.all((cb <= rows.hi + tol) & (cb >= rows.lo - tol), axis=-1)
     return np.where(inside, t, -1.0)
+
+
+def scale_interval(base: np.ndarray, direction: np.ndarray, rows: Rows
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The interval [lo, hi] of t with lo <= C (base + t direction) <= hi (lo > hi where
+    there is none), each of shape (...)."""
+    cb = np.einsum("...rk,...k->...r", rows.C, base)
+    cd = np.einsum("...rk,...k->...r", rows.C, direction)
+    tol = 1e-12 * (np.abs(rows.lo) + np.abs(rows.hi)) + 1e-300
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b = (rows.lo - tol - cb) / cd, (rows.hi + tol - cb) / cd
+    flat = cd == 0
+    inside = (cb >= rows.lo - tol) & (cb <= rows.hi + tol)
+    low = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(a, b))
+    high = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(a, b))
+    return np.max(low, axis=-1, initial=-np.inf), np.min(high, axis=-1, initial=np.inf)
 
 
 def toward(safe: np.ndarray, design: np.ndarray, rows: Rows) -> np.ndarray:

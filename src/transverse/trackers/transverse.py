@@ -20,13 +20,17 @@ from ..functions.torus import batched_argmin
 from ..functions.tube import Tube
 from . import lookahead
 from .base import Tracker
-from .bounded import Rows, bounded_controls
+from .bounded import Rows, bounded_controls, scale_interval, toward
 
 __all__ = ["BoundedStep", "TransverseTracker", "angle_bound", "check_fraction"]
 
 #: default largest angle step per control sample, rad: the held angle rate then moves the
 #: tube's point by a small arc per hold (16 samples per oscillation at the bound)
 MAX_ANGLE_STEP = 0.4
+
+#: largest feedback scale a sampled step may use to keep the accelerations' limits (more
+#: feedback than the gain asks, for a sample, rather than a command the limits forbid)
+MAX_SCALE = 2.0
 
 #: default design control rate, Hz: a real robot's loop
 DEFAULT_RATE = 100.0
@@ -116,10 +120,47 @@ class TransverseTracker(Tracker):
         return math.exp(A), math.exp(B)
 
     def evaluate(self, t, q, alpha, pose, twist):
-        """The law within the vehicle's limits (:meth:`bounded`): controls and angle rates."""
+        """The law within the vehicle's limits (:meth:`bounded`): controls and angle rates.
+
+        Within a sampled loop's step the accelerations' limits join the rows, measured from
+        the command being held: the feedback's scale s keeps them too wherever the
+        feedforward alone does, so the command sent is the designed one and z' = s K z
+        holds across samples. Where it cannot, :meth:`Tracker.deliverable` moves towards it.
+        """
         ff, fb = self.split(t, q, alpha, pose, twist)
-        u, _ = bounded_controls(ff, fb, self.limit_rows(q))
+        rows = self.limit_rows(q)
         m = self.vehicle.n_controls
+        if self._previous is not None and self._previous[1]:
+            prev, period = self._previous
+            veh = self.vehicle
+            Ca, ba = veh.limits.rate_rows(veh.control_names)
+            if len(ba):
+                C = np.concatenate([Ca, np.zeros((len(ba), self.n_angles))], axis=-1)
+                change = prev @ Ca.T
+                both = rows + Rows(C, change - ba * period, change + ba * period, ())
+                # the largest scale up to 1 in the interval the rows allow; a scale above
+                # 1 only where less feedback would brake harder than the limits allow
+                lo, hi = scale_interval(ff, fb, both)
+                s = np.clip(1.0, np.maximum(lo, 0.0), np.minimum(hi, MAX_SCALE))
+                if np.all((lo <= hi) & (hi >= 0) & (lo <= MAX_SCALE)):
+                    u = ff + s[..., None] * fb
+                    return u[..., :m], u[..., m:]
+                # the reference's motion alone asks for a faster change (a start from rest,
+                # a jump of the reference): from the held command and angle rate, slowed as
+                # much as the accelerations allow, towards the design as far as they allow;
+                # both move together, which for a still reference is a slowing of time
+                design, _ = bounded_controls(ff, fb, rows)
+                rate = (np.zeros(self.n_angles) if self._alpha_dot is None
+                        else self._alpha_dot)
+                batch = np.broadcast_shapes(prev.shape[:-1], rate.shape[:-1])
+                held = np.concatenate([np.broadcast_to(prev, (*batch, m)),
+                                       np.broadcast_to(rate, (*batch, self.n_angles))], -1)
+                with np.errstate(divide="ignore"):
+                    slow = np.minimum(1.0, np.min(ba * period / np.abs(change), axis=-1,
+                                                  initial=np.inf))
+                u = toward((1.0 - slow)[..., None] * held, design, both)
+                return u[..., :m], u[..., m:]
+        u, _ = bounded_controls(ff, fb, rows)
         return u[..., :m], u[..., m:]
 
     def bounded(self, t, q, alpha, ref) -> BoundedStep:
