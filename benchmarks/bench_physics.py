@@ -33,7 +33,7 @@ PRECISION = {"unicycle": 0.2, "car": 0.3}
 
 def real_time_factor(kind: str, rate: float, reference: str, duration: float,
                      midpoint: bool = True) -> dict:
-    tracker = tv.Tracker.for_vehicle(kind, PRECISION[kind])
+    tracker = tv.Tracker.for_vehicle(physics.vehicle_for(kind), PRECISION[kind])  # its limits
     tic = time.perf_counter()
     res = physics.run(tracker, reference, duration=duration, rate=rate, midpoint=midpoint)
     total = time.perf_counter() - tic
