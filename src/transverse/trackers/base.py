@@ -163,10 +163,11 @@ class Tracker(ABC):
         if (q.ndim > 1 or self.alpha.ndim > 1) and self.alpha.shape[:-1] != q.shape[:-1]:
             raise ShapeError(f"q has batch shape {q.shape[:-1]} but the tracker's alpha has "
                              f"{self.alpha.shape[:-1]}; call reset() between runs")
-        # the command being held and the time it will have been held: what this sample's
-        # change is measured against (a law may keep its accelerations by design)
+        # the command being held, the time it will have been held and the measured state:
+        # what this sample's change and its bounded angles are measured against (a law may
+        # keep its accelerations and angle limits by design, also from a predicted midpoint)
         self._previous = (self._last_w if self._last_w is not None
-                          else np.zeros(self.vehicle.n_controls), period)
+                          else np.zeros(self.vehicle.n_controls), period, q)
         if hold is None:
             w, self._alpha_dot = self.evaluate(t, q, self.alpha, pose, twist)
         else:

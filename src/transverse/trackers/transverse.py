@@ -128,10 +128,12 @@ class TransverseTracker(Tracker):
         holds across samples. Where it cannot, :meth:`Tracker.deliverable` moves towards it.
         """
         ff, fb = self.split(t, q, alpha, pose, twist)
-        rows = self.limit_rows(q)
+        # the angle limits from the sample's measured state: a midpoint's predicted state
+        # would let a bounded angle pass its limit over the period actually held
+        rows = self.limit_rows(q if self._previous is None else self._previous[2])
         m = self.vehicle.n_controls
         if self._previous is not None and self._previous[1]:
-            prev, period = self._previous
+            prev, period, _ = self._previous
             veh = self.vehicle
             Ca, ba = veh.limits.rate_rows(veh.control_names)
             if len(ba):
@@ -150,15 +152,20 @@ class TransverseTracker(Tracker):
                 # much as the accelerations allow, towards the design as far as they allow;
                 # both move together, which for a still reference is a slowing of time
                 design, _ = bounded_controls(ff, fb, rows)
+                # a control with no rate limit (a steering rate) and the angle rates may
+                # stop at once: the start is then inside every row (a bounded angle's too)
                 rate = (np.zeros(self.n_angles) if self._alpha_dot is None
                         else self._alpha_dot)
                 batch = np.broadcast_shapes(prev.shape[:-1], rate.shape[:-1])
                 held = np.concatenate([np.broadcast_to(prev, (*batch, m)),
                                        np.broadcast_to(rate, (*batch, self.n_angles))], -1)
+                limited = np.concatenate([np.any(Ca != 0, axis=0), np.zeros(self.n_angles,
+                                                                           dtype=bool)])
                 with np.errstate(divide="ignore"):
                     slow = np.minimum(1.0, np.min(ba * period / np.abs(change), axis=-1,
                                                   initial=np.inf))
-                u = toward((1.0 - slow)[..., None] * held, design, both)
+                u = toward(np.where(limited, (1.0 - slow)[..., None] * held, 0.0), design,
+                           both)
                 return u[..., :m], u[..., m:]
         u, _ = bounded_controls(ff, fb, rows)
         return u[..., :m], u[..., m:]
