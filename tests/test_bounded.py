@@ -9,6 +9,7 @@ import pytest
 
 from transverse import Reference, Tracker, simulate
 from transverse.errors import DomainError, NonFiniteError, ParameterError
+from transverse.report import default_initial
 from transverse.trackers.bounded import Rows, bounded_controls, largest_step, toward
 from transverse.trackers.sampling import reference_arrays
 from transverse.vehicles import Car, Limits, Unicycle
@@ -59,7 +60,7 @@ def test_toward_moves_from_a_safe_point_as_far_as_the_rows_allow():
 # the car at precisions its feasibility allows (a sideways or spinning reference it cannot
 # carry within a small car's limits: see test_the_car_cannot_carry_a_sideways_reference)
 CASES = [("unicycle", "sideways", 0.4), ("unicycle", "tour", 0.4), ("unicycle", "spin", 0.2),
-         ("car", "line", 0.3), ("car", "reverse", 0.3), ("car", "stop-and-go", 0.3)]
+         ("car", "line", 0.3), ("car", "circle", 0.3), ("car", "stop-and-go", 0.3)]
 
 
 @pytest.mark.parametrize("rate", [50.0, 100.0])
@@ -70,10 +71,11 @@ def test_every_sample_is_within_the_vehicle_limits(kind, name, precision, rate):
     tr = Tracker.for_vehicle(kind, precision, rate=rate)
     ref = Reference.builtin(name)
     pose = ref.at(ref.t0).pose
-    q0 = np.zeros(tr.vehicle.dim)
-    turn = 2.0 if kind == "unicycle" else 0.4  # the car's chart needs it below pi/2
-    q0[:3] = pose[0] - 1.5 * math.cos(pose[2]), pose[1] - 1.5 * math.sin(pose[2]), \
-        pose[2] + turn
+    if kind == "unicycle":  # 1.5 m behind, 115 degrees off
+        q0 = [pose[0] - 1.5 * math.cos(pose[2]), pose[1] - 1.5 * math.sin(pose[2]),
+              pose[2] + 2.0]
+    else:  # the command line's default start (its chart needs the heading error < pi/2)
+        q0 = default_initial(tr.vehicle, pose)
     res = simulate(tr, ref, q0, duration=12, rate=rate, midpoint=True)
     w = res.commanded
     lim = tr.vehicle.limits
@@ -84,7 +86,9 @@ def test_every_sample_is_within_the_vehicle_limits(kind, name, precision, rate):
     assert np.all(np.abs(rates @ Ca.T) <= ba * (1 + 1e-6))
     if kind == "car":
         assert np.all(np.abs(res.q[:, 3]) <= lim.max_steer + 1e-9)
-    assert np.array_equal(res.controls, w)  # nothing was left for the plant to clip
+    # nothing was left for the plant to clip (to rounding: a command on a limit may be
+    # shrunk by the plant's check by one unit in the last place)
+    np.testing.assert_allclose(res.controls, w, rtol=1e-12, atol=0)
 
 
 @pytest.mark.parametrize("kind", ["unicycle", "car"])
@@ -99,7 +103,7 @@ def test_the_scaled_law_gives_z_dot_equal_to_s_K_z(kind):
         t = float(RNG.uniform(0, 10))
         tr.reset()
         state = ref.at(t)
-        pose, twist = reference_arrays(state)
+        pose, _ = reference_arrays(state)
         q = np.zeros(veh.dim)  # off the reference, inside the car chart's domain
         q[:3] = pose + np.array([*RNG.uniform(-0.6, 0.6, 2), RNG.uniform(-0.5, 0.5)])
         # the funnel (a chart tracker's) began earlier: its size has no kink within +-h
@@ -148,7 +152,7 @@ def test_the_car_cannot_carry_a_sideways_reference():
 
 def test_a_reference_faster_than_the_vehicle_is_refused():
     tr = Tracker.for_vehicle(Unicycle(max_speed=0.2), 1.0)
-    with pytest.raises(ParameterError, match="beyond this unicycle's max_speed 0.2"):
+    with pytest.raises(ParameterError, match=r"beyond this unicycle.s max_speed 0\.2"):
         tr.feasibility(Reference.builtin("line"), duration=5)
 
 
@@ -179,3 +183,38 @@ def test_step_never_returns_a_command_beyond_the_limits():
         assert np.all(np.abs(C @ w) <= b * (1 + 1e-9))
         assert abs(w[0] - prev[0]) <= 2.0 / 50 * (1 + 1e-9)
         prev = w
+
+
+def test_the_one_robot_float_path_is_the_array_path():
+    """sample_controls_floats against sample_controls, with and without accelerations'
+    rows, on random rows (sparse and dense) and random laws."""
+    from transverse.trackers.bounded import sample_controls, sample_controls_floats, sparse
+
+    k = 4
+    for _ in range(300):
+        r = int(RNG.integers(2, 7))
+        C = RNG.normal(size=(r, k)) * (RNG.random((r, k)) < 0.6)
+        hi = RNG.uniform(0.2, 2.0, r)
+        lo = -RNG.uniform(0.2, 2.0, r)
+        rows = Rows(C, lo, hi, ())
+        ff, fb = RNG.normal(size=k), RNG.normal(size=k) * 3
+        as_floats = [(sparse(c), a, b) for c, a, b in zip(C, lo, hi, strict=True)]
+        u, s = sample_controls(ff, fb, rows)
+        uf, sf = sample_controls_floats(ff.tolist(), fb.tolist(), as_floats)
+        np.testing.assert_allclose(uf, u, atol=1e-12)
+        assert sf == pytest.approx(float(s), abs=1e-12)
+        Ca = np.eye(k)[:2]
+        prev = RNG.normal(size=k) * 0.3
+        width = RNG.uniform(0.05, 0.5, 2)
+        accel = Rows(Ca, Ca @ prev - width, Ca @ prev + width, ())
+        start = np.where(np.arange(k) < 2, prev * 0.9, 0.0)
+        if not rows.holds(start) or not accel.holds(start):
+            continue
+        u, s = sample_controls(ff, fb, rows, accel, start)
+        uf, sf = sample_controls_floats(
+            ff.tolist(), fb.tolist(), as_floats,
+            [(sparse(c), a, b) for c, a, b in zip(Ca, accel.lo, accel.hi, strict=True)],
+            start.tolist())
+        np.testing.assert_allclose(uf, u, atol=1e-12)
+        assert (math.isnan(sf) and math.isnan(float(s))) or sf == pytest.approx(float(s))
+        assert (rows + accel).holds(np.asarray(uf), rtol=1e-9)

@@ -16,11 +16,24 @@ they allow. All functions broadcast over leading batch axes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Rows", "bounded_controls", "largest_step", "scale_interval", "toward"]
+__all__ = [
+    "MAX_SCALE",
+    "Rows",
+    "bounded_controls",
+    "largest_step",
+    "largest_step_floats",
+    "sample_controls",
+    "sample_controls_floats",
+    "scale_interval",
+    "scale_interval_floats",
+    "sparse",
+    "toward",
+]
 
 
 @dataclass(frozen=True)
@@ -88,7 +101,7 @@ def scale_interval(base: np.ndarray, direction: np.ndarray, rows: Rows
     cd = np.einsum("...rk,...k->...r", rows.C, direction)
     tol = 1e-12 * (np.abs(rows.lo) + np.abs(rows.hi)) + 1e-300
     with np.errstate(divide="ignore", invalid="ignore"):
-        a, b = (rows.lo - tol - cb) / cd, (rows.hi + tol - cb) / cd
+        a, b = (rows.lo - cb) / cd, (rows.hi - cb) / cd
     flat = cd == 0
     inside = (cb >= rows.lo - tol) & (cb <= rows.hi + tol)
     low = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(a, b))
@@ -117,3 +130,102 @@ def bounded_controls(ff: np.ndarray, fb: np.ndarray, rows: Rows
     u = np.where(kept[..., None], ff + np.maximum(s, 0.0)[..., None] * fb,
                  sigma[..., None] * full)
     return u, np.where(kept, s, -sigma)
+
+
+#: largest feedback scale a sampled step may use to keep the accelerations' limits (more
+#: feedback than the gain asks, for a sample, rather than a command the limits forbid)
+MAX_SCALE = 2.0
+
+
+def sample_controls(ff: np.ndarray, fb: np.ndarray, rows: Rows, accel: Rows | None = None,
+                    start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """One sample's command within every limit, per robot (docs/mathematics.md section 19).
+
+    Without ``accel``: :func:`bounded_controls`. With the accelerations' rows ``accel``
+    (measured from the held command) and ``start`` (the held command slowed as much as
+    they allow: inside every row): the scale s is the one closest to 1 (at most
+    MAX_SCALE) in the interval the rows allow, so z' = s K z holds across samples; where
+    there is none (the reference's motion alone asks for a faster change), u moves from
+    ``start`` towards :func:`bounded_controls`' design as far as the rows allow, and s is
+    reported as NaN. Returns (u, s).
+    """
+    if accel is None:
+        return bounded_controls(ff, fb, rows)
+    both = rows + accel
+    lo, hi = scale_interval(ff, fb, both)
+    ok = (lo <= hi) & (hi >= 0) & (lo <= MAX_SCALE)
+    s = np.clip(1.0, np.maximum(lo, 0.0), np.minimum(hi, MAX_SCALE))
+    if np.all(ok):
+        return ff + s[..., None] * fb, s
+    design, _ = bounded_controls(ff, fb, rows)
+    u = np.where(ok[..., None], ff + s[..., None] * fb, toward(start, design, both))
+    return u, np.where(ok, s, np.nan)
+
+
+# --- one robot on Python floats: the functions above on lists (tests/test_bounded.py checks
+# them against the array versions); rows are (terms, lo, hi) triples with the row's nonzero
+# coefficients as terms ((j, c_j), ...): a limit's row has one or two --------------------
+
+def sparse(coefficients) -> tuple:
+    """A row's nonzero coefficients as ((j, c_j), ...)."""
+    return tuple((j, float(c)) for j, c in enumerate(coefficients) if c != 0)
+
+
+def sparse_dot(terms, u) -> float:
+    """sum of c_j u_j over a sparse row's terms."""
+    total = 0.0
+    for j, c in terms:
+        total += c * u[j]
+    return total
+
+
+def scale_interval_floats(base, direction, rows) -> tuple[float, float]:
+    """:func:`scale_interval` for one robot."""
+    low, high = -math.inf, math.inf
+    for c, lo, hi in rows:
+        cb, cd = sparse_dot(c, base), sparse_dot(c, direction)
+        tol = 1e-12 * (abs(lo) + abs(hi)) + 1e-300
+        if cd == 0:
+            if not lo - tol <= cb <= hi + tol:
+                return math.inf, -math.inf
+            continue
+        a, b = (lo - cb) / cd, (hi - cb) / cd
+        low, high = max(low, min(a, b)), min(high, max(a, b))
+    return low, high
+
+
+def largest_step_floats(base, direction, rows) -> float:
+    """:func:`largest_step` for one robot."""
+    t = 1.0
+    for c, lo, hi in rows:
+        cb, cd = sparse_dot(c, base), sparse_dot(c, direction)
+        tol = 1e-12 * (abs(lo) + abs(hi)) + 1e-300
+        if not lo - tol <= cb <= hi + tol:
+            return -1.0
+        if cd > 0:
+            t = min(t, (hi - cb) / cd)
+        elif cd < 0:
+            t = min(t, (lo - cb) / cd)
+    return max(t, 0.0)
+
+
+def sample_controls_floats(ff, fb, rows, accel=None, start=None) -> tuple[list, float]:
+    """:func:`sample_controls` for one robot: lists of floats, rows as triples."""
+    if accel is not None:
+        both = rows + accel
+        lo, hi = scale_interval_floats(ff, fb, both)
+        if lo <= hi and hi >= 0 and lo <= MAX_SCALE:
+            s = min(max(1.0, max(lo, 0.0)), min(hi, MAX_SCALE))
+            return [a + s * b for a, b in zip(ff, fb, strict=True)], s
+    s = largest_step_floats(ff, fb, rows)
+    if s >= 0:
+        design = [a + s * b for a, b in zip(ff, fb, strict=True)]
+    else:
+        full = [a + b for a, b in zip(ff, fb, strict=True)]
+        s = -largest_step_floats([0.0] * len(full), full, rows)
+        design = [-s * v for v in full]
+    if accel is None:
+        return design, s
+    step = [d - a for d, a in zip(design, start, strict=True)]
+    t = largest_step_floats(start, step, rows + accel)
+    return [a + max(t, 0.0) * d for a, d in zip(start, step, strict=True)], math.nan

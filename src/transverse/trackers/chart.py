@@ -198,11 +198,11 @@ class ChartTracker(TransverseTracker):
 
     # --- the law -------------------------------------------------------------------------
     def split_sized(self, size, q, alpha, pose, twist):
-        if (q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and type(size[0]) is float
-                and self._kernel is not None):
-            out = self._split_floats(q, alpha, pose, twist, size)
+        if q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1:
+            out = self.split_one(size, q, alpha, pose, twist)
             if out is not None:
-                return out
+                half = len(out) // 2
+                return np.array(out[:half]), np.array(out[half:])
         q_rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
         x, N, g0 = self.chart.terms(q_rel, comp.split(twist))
         value, jac = self._unit.components(comp.split(alpha))
@@ -217,17 +217,17 @@ class ChartTracker(TransverseTracker):
             dilation_scale(a, b, self._exponents))
         return self.chart.inverse(x, guess)
 
-    def _split_floats(self, q, alpha, pose, twist, size):
-        """The compiled path for one robot on Python floats, or None where it raises (a
-        float overflow or a division by zero, which the array path turns into inf/nan)."""
+    def split_one(self, size, q, alpha, pose, twist):
+        """The compiled law for one robot on Python floats ([*ff, *fb]), or None where
+        there is none (three or more angles) or it raises (a float overflow or a division
+        by zero, which the array path turns into inf/nan)."""
+        if type(size[0]) is not float or self._kernel is None:
+            return None
         q_rel = self.vehicle.relative_components(q.tolist(), pose.tolist(), comp.FLOAT)
         try:
-            out = self._kernel(q_rel, twist.tolist(), alpha.tolist(), size)
+            return self._kernel(q_rel, twist.tolist(), alpha.tolist(), size)
         except (ArithmeticError, ValueError):
             return None
-        out = np.array(out)
-        half = len(out) // 2
-        return out[:half], out[half:]
 
     # --- the initial angles --------------------------------------------------------------
     def _cost_data(self, q, ref_pose):

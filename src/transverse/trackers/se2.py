@@ -170,18 +170,24 @@ class SE2Tracker(TransverseTracker):
         return se2_kernel(self.vehicle, self.gain)
 
     def split_sized(self, size, q, alpha, pose, twist):
-        if q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and type(size[0]) is float:
-            try:
-                out = self._kernel(q.tolist(), pose.tolist(), twist.tolist(), alpha.tolist(),
-                                   size)
-            except (ArithmeticError, ValueError):
-                pass  # an overflow or a division by zero: the array path gives inf / nan
-            else:
-                out = np.array(out)
-                return out[:3], out[3:]
+        if q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1:
+            out = self.split_one(size, q, alpha, pose, twist)
+            if out is not None:
+                return np.array(out[:3]), np.array(out[3:])
         rel = self.vehicle.relative_components(comp.split(q), comp.split(pose))
         ff, fb = se2_controls(rel, comp.split(alpha)[0], comp.split(twist), size, self.gain)
         return comp.join(ff), comp.join(fb)
+
+    def split_one(self, size, q, alpha, pose, twist):
+        """The compiled law for one robot on Python floats ([*ff, *fb]), or None where it
+        raises (an overflow or a division by zero: the array path gives inf / nan)."""
+        if type(size[0]) is not float:
+            return None
+        try:
+            return self._kernel(q.tolist(), pose.tolist(), twist.tolist(), alpha.tolist(),
+                                size)
+        except (ArithmeticError, ValueError):
+            return None
 
     def on_tube(self, alpha, size, guess=None) -> np.ndarray:
         """The configuration relative to the reference where z = 0: g~ = f(alpha)."""

@@ -20,17 +20,20 @@ from ..functions.torus import batched_argmin
 from ..functions.tube import Tube
 from . import lookahead
 from .base import Tracker
-from .bounded import Rows, bounded_controls, scale_interval, toward
+from .bounded import (
+    Rows,
+    bounded_controls,
+    sample_controls,
+    sample_controls_floats,
+    sparse,
+    sparse_dot,
+)
 
 __all__ = ["BoundedStep", "TransverseTracker", "angle_bound", "check_fraction"]
 
 #: default largest angle step per control sample, rad: the held angle rate then moves the
 #: tube's point by a small arc per hold (16 samples per oscillation at the bound)
 MAX_ANGLE_STEP = 0.4
-
-#: largest feedback scale a sampled step may use to keep the accelerations' limits (more
-#: feedback than the gain asks, for a sample, rather than a command the limits forbid)
-MAX_SCALE = 2.0
 
 #: default design control rate, Hz: a real robot's loop
 DEFAULT_RATE = 100.0
@@ -123,52 +126,102 @@ class TransverseTracker(Tracker):
         """The law within the vehicle's limits (:meth:`bounded`): controls and angle rates.
 
         Within a sampled loop's step the accelerations' limits join the rows, measured from
-        the command being held: the feedback's scale s keeps them too wherever the
-        feedforward alone does, so the command sent is the designed one and z' = s K z
-        holds across samples. Where it cannot, :meth:`Tracker.deliverable` moves towards it.
+        the command being held, and the bounded angles' rows are those of the sample's
+        measured state (a midpoint's predicted one would let an angle pass its limit over
+        the period actually held): :func:`~.bounded.sample_controls`. One robot runs on
+        Python floats (:func:`~.bounded.sample_controls_floats`).
         """
-        ff, fb = self.split(t, q, alpha, pose, twist)
-        # the angle limits from the sample's measured state: a midpoint's predicted state
-        # would let a bounded angle pass its limit over the period actually held
-        rows = self.limit_rows(q if self._previous is None else self._previous[2])
+        previous = self._previous
+        q_now = q if previous is None else previous[2]
         m = self.vehicle.n_controls
-        if self._previous is not None and self._previous[1]:
-            prev, period, _ = self._previous
-            veh = self.vehicle
-            Ca, ba = veh.limits.rate_rows(veh.control_names)
-            if len(ba):
-                C = np.concatenate([Ca, np.zeros((len(ba), self.n_angles))], axis=-1)
-                change = prev @ Ca.T
-                both = rows + Rows(C, change - ba * period, change + ba * period, ())
-                # the largest scale up to 1 in the interval the rows allow; a scale above
-                # 1 only where less feedback would brake harder than the limits allow
-                lo, hi = scale_interval(ff, fb, both)
-                s = np.clip(1.0, np.maximum(lo, 0.0), np.minimum(hi, MAX_SCALE))
-                if np.all((lo <= hi) & (hi >= 0) & (lo <= MAX_SCALE)):
-                    u = ff + s[..., None] * fb
-                    return u[..., :m], u[..., m:]
-                # the reference's motion alone asks for a faster change (a start from rest,
-                # a jump of the reference): from the held command and angle rate, slowed as
-                # much as the accelerations allow, towards the design as far as they allow;
-                # both move together, which for a still reference is a slowing of time
-                design, _ = bounded_controls(ff, fb, rows)
-                # a control with no rate limit (a steering rate) and the angle rates may
-                # stop at once: the start is then inside every row (a bounded angle's too)
-                rate = (np.zeros(self.n_angles) if self._alpha_dot is None
-                        else self._alpha_dot)
-                batch = np.broadcast_shapes(prev.shape[:-1], rate.shape[:-1])
-                held = np.concatenate([np.broadcast_to(prev, (*batch, m)),
-                                       np.broadcast_to(rate, (*batch, self.n_angles))], -1)
-                limited = np.concatenate([np.any(Ca != 0, axis=0), np.zeros(self.n_angles,
-                                                                           dtype=bool)])
-                with np.errstate(divide="ignore"):
-                    slow = np.minimum(1.0, np.min(ba * period / np.abs(change), axis=-1,
-                                                  initial=np.inf))
-                u = toward(np.where(limited, (1.0 - slow)[..., None] * held, 0.0), design,
-                           both)
-                return u[..., :m], u[..., m:]
-        u, _ = bounded_controls(ff, fb, rows)
+        if q.ndim == 1 and alpha.ndim == 1 and pose.ndim == 1 and q_now.ndim == 1:
+            parts = self.split_one(self.tube.size(t), q, alpha, pose, twist)
+            if parts is not None:
+                k = len(parts) // 2
+                rows, accel, start = self._rows_floats(q_now, previous)
+                u, _ = sample_controls_floats(parts[:k], parts[k:], rows, accel, start)
+                u = np.array(u)
+                return u[:m], u[m:]
+        ff, fb = self.split(t, q, alpha, pose, twist)
+        accel, start = self._accel_rows(previous)
+        u, _ = sample_controls(ff, fb, self.limit_rows(q_now), accel, start)
         return u[..., :m], u[..., m:]
+
+    def deliverable(self, w, period):
+        """``w`` itself: :meth:`evaluate` designed it within every limit (the controls',
+        the accelerations' against the held command, the bounded angles')."""
+        return w
+
+    def split_one(self, size, q, alpha, pose, twist) -> list | None:
+        """[*u_ff, *u_fb] for one robot on Python floats (a compiled law), or None where
+        there is no such path or it fails (the array path then gives inf / nan)."""
+        return None
+
+    def _accel_rows(self, previous) -> tuple[Rows | None, np.ndarray | None]:
+        """The accelerations' rows against the held command, and the start of the fallback
+        (the held command and angle rate, slowed as much as the accelerations allow; a
+        control with no rate limit and the angle rates may stop at once)."""
+        data = self._limit_data
+        if previous is None or not previous[1] or data["ba"] is None:
+            return None, None
+        prev, period, _ = previous
+        Ca, ba = data["Ca"], data["ba"]
+        change = prev @ Ca.T
+        accel = Rows(data["Ca_u"], change - ba * period, change + ba * period, ())
+        with np.errstate(divide="ignore"):
+            slow = np.minimum(1.0, np.min(ba * period / np.abs(change), axis=-1,
+                                          initial=np.inf))
+        start = np.concatenate([np.where(data["limited"], (1.0 - slow)[..., None] * prev, 0.0),
+                                np.zeros((*prev.shape[:-1], self.n_angles))], axis=-1)
+        return accel, start
+
+    def _rows_floats(self, q, previous):
+        """:meth:`limit_rows` and :meth:`_accel_rows` for one robot, as lists of
+        (coefficients, lo, hi) triples."""
+        data = self._limit_data
+        rows = list(data["fixed"])
+        if data["H"] is not None:
+            h = 1.0 / self.rate
+            veh = self.vehicle
+            qs = q.tolist()
+            # q' at each unit control (q' = B(q) w is linear in w), on floats
+            columns = [veh._rhs(qs, unit, comp.FLOAT) for unit in data["units"]]
+            for H, bound in data["H"]:
+                beta = comp.wrap_angle(sparse_dot(H, qs))
+                rows.append((tuple((j, h * sparse_dot(H, col)) for j, col in enumerate(columns)
+                                   if sparse_dot(H, col) != 0),
+                             min(-bound - beta, 0.0), max(bound - beta, 0.0)))
+        if previous is None or not previous[1] or data["ba"] is None:
+            return rows, None, None
+        prev, period, _ = previous
+        prev = prev.tolist()
+        accel, slow = [], 1.0
+        for c, c_u, b in zip(data["Ca"].tolist(), data["Ca_u"].tolist(), data["ba"].tolist(),
+                             strict=True):
+            change = sum(a * w for a, w in zip(c, prev, strict=True))
+            accel.append((sparse(c_u), change - b * period, change + b * period))
+            if change:
+                slow = min(slow, b * period / abs(change))
+        start = [(1.0 - slow) * w if lim else 0.0
+                 for w, lim in zip(prev, data["limited"].tolist(), strict=True)]
+        return rows, accel, start + [0.0] * self.n_angles
+
+    @cached_property
+    def _limit_data(self) -> dict:
+        """The limits' rows that do not depend on the state, as arrays and float triples."""
+        veh = self.vehicle
+        m, k = veh.n_controls, self.n_angles
+        fixed = self._fixed_rows
+        Ca, ba = veh.limits.rate_rows(veh.control_names)
+        H, bound, _ = veh.angle_limits()
+        return {"fixed": [(sparse(c), lo, hi) for c, lo, hi in zip(
+                    fixed.C.tolist(), fixed.lo.tolist(), fixed.hi.tolist(), strict=True)],
+                "Ca": Ca, "ba": ba if len(ba) else None,
+                "Ca_u": np.concatenate([Ca, np.zeros((len(ba), k))], axis=-1),
+                "limited": np.any(Ca != 0, axis=0) if len(ba) else np.zeros(m, dtype=bool),
+                "H": [(sparse(row), b) for row, b in zip(H.tolist(), bound.tolist(),
+                                                         strict=True)] if len(bound) else None,
+                "units": [tuple(row) for row in np.eye(m).tolist()]}
 
     def bounded(self, t, q, alpha, ref) -> BoundedStep:
         """The law's output with the feedback's scale: u = u_ff + s u_fb with the largest

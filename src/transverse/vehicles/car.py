@@ -94,6 +94,12 @@ class Car(Vehicle):
             return super().angle_limits()
         return np.eye(4)[3:], np.array([self.limits.max_steer]), ("max_steer",)
 
+    def angle_rates(self, q):
+        """steer' = steer_rate: the steering angle's rate per unit control, (..., 1, 2)."""
+        if self.limits.max_steer is None:
+            return super().angle_rates(q)
+        return np.broadcast_to(np.array([[0.0, 1.0]]), (*np.shape(q)[:-1], 1, 2))
+
     def outlines(self, q):
         x, y, th, phi = (q[..., i] for i in range(4))
         L, W = self.wheelbase, self.width
