@@ -71,8 +71,9 @@ def _parser() -> argparse.ArgumentParser:
                     "and prints a summary table.")
     demo.add_argument("--out", default="transverse-demo", metavar="DIR",
                       help="output folder (default ./transverse-demo)")
-    demo.add_argument("--precision", type=float, default=0.2, metavar="METRES",
-                      help="position error bound after the transient (default 0.2)")
+    demo.add_argument("--precision", type=_precision, default="auto", metavar="METRES|auto",
+                      help="position error bound after the transient (default auto: the "
+                           "smallest each vehicle can hold within its limits)")
     demo.add_argument("--rate", type=float, default=100.0, metavar="HZ",
                       help="control rate of the sampled-data loop (default 100)")
     demo.add_argument("--no-animation", action="store_true", help="skip the GIFs")
@@ -99,12 +100,21 @@ def _parser() -> argparse.ArgumentParser:
                      help=f"built-in reference: {', '.join(BUILTIN_REFERENCES)}")
     ref.add_argument("--reference-file", metavar="REF.csv",
                      help="reference CSV: t,x,y,theta[,vx,vy,omega]")
-    track.add_argument("--precision", type=float, default=0.2, metavar="METRES",
-                       help="position error bound after the transient (default 0.2)")
+    track.add_argument("--precision", type=_precision, default="auto", metavar="METRES|auto",
+                       help="position error bound after the transient; auto (default): the "
+                            "smallest this vehicle can hold within its limits on this "
+                            "reference; a smaller one is refused with the figures")
     track.add_argument("--duration", type=float, default=None, metavar="S",
                        help="seconds (default: the reference's length, or 30)")
-    track.add_argument("--rate", type=float, default=None, metavar="HZ",
-                       help="sampled-data loop at this control rate (default: continuous)")
+    track.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+                       help="control rate of the sampled-data loop, which the tracker is "
+                            "designed for (default 100)")
+    track.add_argument("--continuous", action="store_true",
+                       help="the continuous closed loop instead (the theory's check; the "
+                            "tracker is still designed for --rate)")
+    track.add_argument("--no-midpoint", action="store_true",
+                       help="hold each sample's controls of its own time, not of the middle "
+                            "of its period (the midpoint hold is the default)")
     track.add_argument("--midpoint", action="store_true",
                        help="with --rate: hold the controls of the middle of each period "
                             "(explicit midpoint rule, second order; --physics always does)")
@@ -129,7 +139,7 @@ def _parser() -> argparse.ArgumentParser:
     track.add_argument("--physics", action="store_true",
                        help="drive a MuJoCo robot (motors of finite torque, tyre friction) "
                             "instead of the kinematic model; sampled-data at --rate "
-                            "(default 100 Hz, car 1000 Hz) over 1 kHz physics")
+                            "(--rate, default 100 Hz) over 1 kHz physics")
     track.add_argument("--noise", type=float, default=0.0, metavar="METRES",
                        help="--physics: position noise of the measured pose (default 0)")
     track.add_argument("--delay", type=float, default=0.0, metavar="S",
@@ -269,7 +279,8 @@ def _demo(args) -> int:
     from ._validate import positive
     from .demo import DEMO_VEHICLES, run_demo
 
-    precision = positive(args.precision, "--precision")
+    precision = (args.precision if args.precision == "auto"
+                 else positive(args.precision, "--precision"))
     rate = positive(args.rate, "--rate")
     limits = _limit_values(args, DEMO_VEHICLES, "the demo's unicycle and car")
     for kind in DEMO_VEHICLES:  # before the runs, so a bad --out fails at once
@@ -286,7 +297,7 @@ def _track(args) -> int:
     from .references import Reference
     from .report import default_initial, summary_table, write_run
     from .simulate import simulate
-    from .trackers import Tracker
+    from .trackers import tracker_for_reference
 
     check_output_folder(args.out)  # before the run, so a bad --out fails at once
     params = _vehicle_params(args)
@@ -306,15 +317,25 @@ def _track(args) -> int:
     options["funnel_rate"] = args.funnel_rate or None
     if args.first_tube is not None:
         options["first_tube"] = args.first_tube
-    tracker = Tracker.for_vehicle(args.vehicle, positive(args.precision, "--precision"),
-                                  chart=args.chart, gain=positive(args.gain, "--gain"),
-                                  **options, **params)
     reference = (Reference.builtin(args.reference) if args.reference
                  else Reference.from_csv(args.reference_file))
     duration = None if args.duration is None else positive(args.duration, "--duration")
     if duration is None and reference.duration is None:
         duration = 30.0
-    rate = None if args.rate is None else positive(args.rate, "--rate")
+    rate = positive(args.rate, "--rate")
+    precision = (args.precision if args.precision == "auto"
+                 else positive(args.precision, "--precision"))
+    try:
+        tracker, _ = tracker_for_reference(
+            args.vehicle, reference, precision, duration=duration, chart=args.chart,
+            gain=positive(args.gain, "--gain"), rate=rate, **options, **params)
+    except ParameterError as err:
+        raise ParameterError(str(err).replace("precision must", "--precision must")) from None
+    if args.continuous:
+        if args.midpoint or args.no_midpoint:
+            raise ParameterError("--midpoint and --no-midpoint apply to the sampled loop, "
+                                 "not --continuous")
+        rate = None
     veh = tracker.vehicle
     if args.initial is None:
         q0 = default_initial(veh, reference.at(reference.t0).pose)
@@ -324,9 +345,8 @@ def _track(args) -> int:
     if args.physics:
         from . import physics
 
-        if rate is None:  # from the default start, off the reference, the car's transient
-            # saturates its servo: the 1 kHz loop rides it out more often (README, "physics")
-            rate = 1000.0 if veh.kind == "car" else 100.0
+        if rate is None:
+            raise ParameterError("--physics runs a sampled loop: --continuous does not apply")
         result = physics.run(tracker, reference, duration=duration, rate=rate,
                              noise=args.noise,
                              measurement_delay=args.delay, friction=args.friction, q0=q0)
@@ -335,10 +355,10 @@ def _track(args) -> int:
                                                                    else 0.0)]
         if changed:
             raise ParameterError(f"{', '.join(changed)} apply only with --physics")
-        if args.midpoint and rate is None:
-            raise ParameterError("--midpoint applies to a sampled-data loop: give --rate")
+        if args.midpoint and args.no_midpoint:
+            raise ParameterError("--midpoint and --no-midpoint contradict each other")
         result = simulate(tracker, reference, q0, duration, rate=rate, progress=True,
-                          midpoint=args.midpoint)
+                          midpoint=rate is not None and not args.no_midpoint)
     metrics = result.metrics(transient)
     written = write_run(result, args.out, animate=args.animate, metrics=metrics)
     print(summary_table([(f"{veh.kind} ({tracker.name})", result)], transient=transient))
@@ -483,6 +503,17 @@ def _physics_limits(kind: str, given: dict[str, float]):
                 f"{ceiling:.4g} {LIMIT_UNITS[field]}: --physics takes its limits from the "
                 f"model, which a flag may only tighten")
     return model.replace(**given)
+
+
+def _precision(text: str):
+    """``--precision``: a length in metres, or ``auto``."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a length in metres or auto, got {text!r}"
+                                         ) from None
 
 
 def _vehicle_params(args) -> dict:

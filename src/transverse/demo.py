@@ -1,8 +1,13 @@
-"""``transverse demo``: a unicycle and a car follow a reference that no classical tracker can.
+"""``transverse demo``: a unicycle and a car, each within its real limits, follow references.
 
-The reference (the built-in ``tour``) stands still, drives a line, stops, slides sideways,
-turns on the spot and drives a loop. Each vehicle starts off it and tracks it with the
-default tracker for the precision asked, in the sampled-data loop of a real controller.
+The unicycle (the shipped MuJoCo robot's limits) follows the built-in ``tour``: it stands
+still, drives a line, stops, slides sideways, turns on the spot and drives a loop. The car
+(a small car's limits) follows ``stop-and-go``: within 2 m/s, 2 m/s^2 and 0.6 rad of
+steering turned at 4 rad/s, Prop. 2's function for its chain cannot carry a sideways or
+spinning reference at any precision (docs/mathematics.md section 19), and the tool says so
+rather than command beyond the limits. Each starts off its reference, with the precision
+it can hold there (stated before running) unless one is asked, in the sampled-data loop of
+a real controller.
 """
 
 from __future__ import annotations
@@ -14,14 +19,16 @@ from .errors import ParameterError
 from .references import Reference
 from .report import default_initial, summary_table, write_run
 from .simulate import Result, simulate
-from .trackers import Tracker
+from .trackers import tracker_for_reference
 
 __all__ = ["run_demo"]
 
 DEMO_VEHICLES = ("unicycle", "car")
+#: the reference each vehicle follows
+DEMO_REFERENCES = {"unicycle": "tour", "car": "stop-and-go"}
 
 
-def run_demo(out: str | Path = "transverse-demo", *, precision: float = 0.2,
+def run_demo(out: str | Path = "transverse-demo", *, precision: float | str = "auto",
              rate: float = 100.0, animate: bool = True, progress: bool = False,
              limits: Mapping[str, float] | None = None
              ) -> tuple[list[tuple[str, Result]], str]:
@@ -31,8 +38,9 @@ def run_demo(out: str | Path = "transverse-demo", *, precision: float = 0.2,
     ----------
     out : str or Path
         The output folder.
-    precision : float
-        The trackers' precision, m.
+    precision : float or "auto"
+        The trackers' precision, m; "auto" (default): the smallest each can hold within
+        its limits on its reference (``tracker_for_reference``).
     rate : float
         Control rate of the sampled-data loop, Hz.
     animate : bool
@@ -58,14 +66,15 @@ def run_demo(out: str | Path = "transverse-demo", *, precision: float = 0.2,
         if not any(name in VEHICLES[k].limit_names for k in DEMO_VEHICLES):
             raise ParameterError(f"limit {name} applies to neither of the demo's vehicles "
                                  f"({', '.join(DEMO_VEHICLES)})")
-    reference = Reference.builtin("tour")
     runs = []
     for kind in DEMO_VEHICLES:
+        reference = Reference.builtin(DEMO_REFERENCES[kind])
         own = {k: v for k, v in limits.items() if k in VEHICLES[kind].limit_names}
-        tracker = Tracker.for_vehicle(kind, precision, **own)
+        tracker, _ = tracker_for_reference(kind, reference, precision, rate=rate, **own)
         q0 = default_initial(tracker.vehicle, reference.at(reference.t0).pose)
-        runs.append((f"{kind} ({tracker.name})",
-                     simulate(tracker, reference, q0, rate=rate, progress=progress)))
+        runs.append((f"{kind} ({tracker.name}) on {DEMO_REFERENCES[kind]}",
+                     simulate(tracker, reference, q0, rate=rate, progress=progress,
+                              midpoint=True)))
     for (_, res), kind in zip(runs, DEMO_VEHICLES, strict=True):
         write_run(res, Path(out) / kind, animate=animate)
     return runs, summary_table(runs)

@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from ._validate import as_batch, positive
 from .errors import DomainError, NonFiniteError, ParameterError
-from .trackers import Tracker, reference_arrays
+from .trackers import Tracker, TransverseTracker, reference_arrays
 
 __all__ = ["LIMIT_TOLERANCE", "Result", "TrackingErrors", "control_rates", "limit_checks",
            "simulate"]
@@ -207,6 +207,9 @@ class Result:
             "control_time_per_step": self.control_time,
             "vehicle": veh.describe(),
             "controller": tr.describe(),
+            **({"feasibility": tr.feasibility_result.describe()}
+               if isinstance(tr, TransverseTracker) and tr.feasibility_result is not None
+               else {}),
         }
         self._metrics[key] = out
         return out

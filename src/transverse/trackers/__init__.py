@@ -19,9 +19,11 @@ See docs/architecture.md.
 from . import factory  # registers the factory behind Tracker.for_vehicle
 from .base import Tracker
 from .chart import ChartTracker
+from .factory import tracker_for_reference
+from .feasibility import Feasibility
 from .sampling import predict_pose, reference_arrays
 from .se2 import SE2Tracker
 from .transverse import TransverseTracker
 
-__all__ = ["ChartTracker", "SE2Tracker", "Tracker", "TransverseTracker", "factory",
-           "predict_pose", "reference_arrays"]
+__all__ = ["ChartTracker", "Feasibility", "SE2Tracker", "Tracker", "TransverseTracker",
+           "factory", "predict_pose", "reference_arrays", "tracker_for_reference"]

@@ -8,10 +8,11 @@ from ..errors import ParameterError
 from ..vehicles import Vehicle, make_vehicle
 from .base import Tracker
 from .chart import ChartTracker
+from .feasibility import Feasibility
 from .se2 import SE2Tracker
 from .transverse import TransverseTracker
 
-__all__ = ["tracker_for_vehicle"]
+__all__ = ["FALLBACK_PRECISION", "tracker_for_reference", "tracker_for_vehicle"]
 
 
 def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 0.2, *,
@@ -95,3 +96,58 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
 
 
 Tracker._factory = tracker_for_vehicle
+
+
+_TRACKER_OPTIONS = ("chart", "gain", "tube_fraction", "heading_bound", "steer_bound",
+                    "funnel_rate", "first_tube", "rate", "max_angle_step")
+
+#: the precision ``"auto"`` falls back to where no tube can carry the reference within the
+#: vehicle's limits (the run then goes ahead, within the limits, and is judged against it)
+FALLBACK_PRECISION = 1.0
+
+
+def tracker_for_reference(vehicle: str | Vehicle, reference, precision: float | str = "auto",
+                          *, duration: float | None = None, t0: float | None = None,
+                          **options) -> tuple[TransverseTracker, Feasibility]:
+    """The transverse tracker for a vehicle on a given reference, with the precision
+    checked against what the vehicle can hold within its limits, before running.
+
+    Parameters
+    ----------
+    vehicle, options
+        As :func:`tracker_for_vehicle` (``rate`` is the control rate the feasibility is
+        judged at).
+    reference : Reference
+    precision : float or "auto"
+        A bound below what the vehicle can hold (:meth:`TransverseTracker.feasibility`) is
+        refused with the figures (ParameterError). ``"auto"``: the smallest that can be held,
+        or FALLBACK_PRECISION where none can (the feasibility says so).
+    duration, t0 : float, optional
+        The part of the reference the run covers.
+
+    Returns
+    -------
+    (tracker, feasibility)
+    """
+    tracker_options = {k: options.pop(k) for k in list(options) if k in _TRACKER_OPTIONS}
+    if isinstance(vehicle, str):
+        vehicle = make_vehicle(vehicle, **options)
+    elif options:
+        raise ParameterError(f"vehicle parameters {sorted(options)} given with a vehicle "
+                             f"object; set them on the object")
+    probe = tracker_for_vehicle(vehicle, FALLBACK_PRECISION, **tracker_options)
+    feas = probe.feasibility(reference, duration=duration, t0=t0)
+    what = f"this {probe.vehicle.kind}"
+    if isinstance(precision, str):
+        if precision != "auto":
+            raise ParameterError(f"precision must be a length in metres or 'auto', got "
+                                 f"{precision!r}")
+        chosen = feas.auto() if np.isfinite(feas.required) else FALLBACK_PRECISION
+    else:
+        from .._validate import positive
+
+        chosen = positive(precision, "precision")
+        feas.check(chosen, what)
+    tracker = tracker_for_vehicle(vehicle, chosen, **tracker_options)
+    tracker.feasibility_result = feas
+    return tracker, feas

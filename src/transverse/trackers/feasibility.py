@@ -32,6 +32,11 @@ SMALLEST_RADIUS = 0.02
 #: ... to this many metres, a factor RADIUS_STEP apart
 LARGEST_RADIUS = 20.0
 RADIUS_STEP = 1.25
+#: the smallest precision ``auto`` picks, m: a tube smaller than this leaves the feedback too
+#: little of the limits to converge onto it from a start off the reference (measured: the
+#: car on stop-and-go with the 0.04 m feasibility allows never settles; at 0.2 m it does at
+#: 50 and 100 Hz), though the vehicle could hold it once there
+AUTO_FLOOR = 0.2
 #: seconds at the start the requirement does not judge (see Feasibility.transient)
 TRANSIENT = 3.0
 
@@ -97,10 +102,23 @@ class Feasibility:
                                  f"binds); asked {precision:.3g} m: give --precision "
                                  f"{_round_up(need)} or more, or auto")
 
+    def describe(self) -> dict:
+        """The statement as ``metrics.json`` records it (``required`` null where no tube
+        carries the reference)."""
+        need = self.required
+        finite = bool(np.isfinite(need))
+        t0, t1 = self.window() if finite else (None, None)
+        k = int(np.argmax(np.where(self.judged, self.precision, -np.inf)))
+        return {"required_precision": need if finite else None,
+                "window": [t0, t1] if finite else None,
+                "binding": self.binding[k], "margin": self.margin,
+                "judged_after": self.transient}
+
     def auto(self) -> float:
-        """The precision ``--precision auto`` uses: the requirement, rounded up."""
+        """The precision ``--precision auto`` uses: the requirement rounded up, at least
+        AUTO_FLOOR."""
         self.check(np.inf)
-        return _round_up(self.required)
+        return max(_round_up(self.required), AUTO_FLOOR)
 
 
 def _round_up(value: float) -> float:

@@ -93,6 +93,9 @@ class TransverseTracker(Tracker):
     tube_fraction: float
     rate: float
     max_angle_step: float
+    #: what :func:`~.factory.tracker_for_reference` found the vehicle can hold, if it
+    #: built this tracker
+    feasibility_result = None
 
     def _design(self, rate, max_angle_step) -> None:
         """Set the sampled loop's design inputs (both positive)."""
