@@ -203,7 +203,7 @@ def test_the_one_robot_float_path_is_the_array_path():
         lo = -RNG.uniform(0.2, 2.0, r)
         rows = Rows(C, lo, hi, ())
         ff, fb = RNG.normal(size=k), RNG.normal(size=k) * 3
-        as_floats = [(sparse(c), a, b) for c, a, b in zip(C, lo, hi, strict=True)]
+        as_floats = [(sparse(c), a, b, False) for c, a, b in zip(C, lo, hi, strict=True)]
         u, s = sample_controls(ff, fb, rows)
         uf, sf = sample_controls_floats(ff.tolist(), fb.tolist(), as_floats)
         np.testing.assert_allclose(uf, u, atol=1e-12)
@@ -218,7 +218,7 @@ def test_the_one_robot_float_path_is_the_array_path():
         u, s = sample_controls(ff, fb, rows, accel, start)
         uf, sf = sample_controls_floats(
             ff.tolist(), fb.tolist(), as_floats,
-            [(sparse(c), a, b) for c, a, b in zip(Ca, accel.lo, accel.hi, strict=True)],
+            [(sparse(c), a, b, False) for c, a, b in zip(Ca, accel.lo, accel.hi, strict=True)],
             start.tolist())
         np.testing.assert_allclose(uf, u, atol=1e-12)
         assert (math.isnan(sf) and math.isnan(float(s))) or sf == pytest.approx(float(s))

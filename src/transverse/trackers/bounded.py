@@ -115,6 +115,30 @@ def toward(safe: np.ndarray, design: np.ndarray, rows: Rows) -> np.ndarray:
     return safe + t[..., None] * (design - safe)
 
 
+#: the prefix of the names of rows that bound an angle of the configuration
+ANGLE_ROW = "angle "
+
+
+def _stop_at_angles(u: np.ndarray, rows: Rows) -> np.ndarray:
+    """u with each control that a single-term angle row bounds clipped into that row."""
+    for r, name in enumerate(rows.names):
+        if not name.startswith(ANGLE_ROW):
+            continue
+        C = rows.C[..., r, :]
+        nonzero = np.flatnonzero(np.any(C != 0, axis=tuple(range(C.ndim - 1))))
+        if len(nonzero) != 1:
+            continue
+        j = int(nonzero[0])
+        c = C[..., j]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a, b = rows.lo[..., r] / c, rows.hi[..., r] / c
+        low, high = np.where(c != 0, np.minimum(a, b), -np.inf), \
+            np.where(c != 0, np.maximum(a, b), np.inf)
+        u = u.copy()
+        u[..., j] = np.clip(u[..., j], low, high)
+    return u
+
+
 def bounded_controls(ff: np.ndarray, fb: np.ndarray, rows: Rows
                      ) -> tuple[np.ndarray, np.ndarray]:
     """u_bar = u_ff + s u_fb with the largest s in [0, 1] that keeps the rows, or, where
@@ -122,9 +146,12 @@ def bounded_controls(ff: np.ndarray, fb: np.ndarray, rows: Rows
 
     ``rows`` must hold at u = 0. Returns (u_bar, s) with s the feedback's scale, and
     -sigma where the whole law was shrunk (s <= 0 then says z' = s K z does not hold).
+    Before the shrink, a control that a bounded angle's row alone limits (a steering
+    rate at its angle's bound) is stopped at the row: shrinking the whole law because it
+    steers into the bound would stop the vehicle there for good.
     """
     s = largest_step(ff, fb, rows)
-    full = ff + fb
+    full = _stop_at_angles(ff + fb, rows)
     sigma = largest_step(np.zeros_like(full), full, rows)
     kept = s >= 0
     u = np.where(kept[..., None], ff + np.maximum(s, 0.0)[..., None] * fb,
@@ -163,8 +190,9 @@ def sample_controls(ff: np.ndarray, fb: np.ndarray, rows: Rows, accel: Rows | No
 
 
 # --- one robot on Python floats: the functions above on lists (tests/test_bounded.py checks
-# them against the array versions); rows are (terms, lo, hi) triples with the row's nonzero
-# coefficients as terms ((j, c_j), ...): a limit's row has one or two --------------------
+# them against the array versions); rows are (terms, lo, hi, angle) with the row's nonzero
+# coefficients as terms ((j, c_j), ...), a limit's row has one or two, and angle whether it
+# bounds an angle of the configuration -----------------------------------------------------
 
 def sparse(coefficients) -> tuple:
     """A row's nonzero coefficients as ((j, c_j), ...)."""
@@ -182,7 +210,7 @@ def sparse_dot(terms, u) -> float:
 def scale_interval_floats(base, direction, rows) -> tuple[float, float]:
     """:func:`scale_interval` for one robot."""
     low, high = -math.inf, math.inf
-    for c, lo, hi in rows:
+    for c, lo, hi, _ in rows:
         cb, cd = sparse_dot(c, base), sparse_dot(c, direction)
         tol = 1e-12 * (abs(lo) + abs(hi)) + 1e-300
         if cd == 0:
@@ -197,7 +225,7 @@ def scale_interval_floats(base, direction, rows) -> tuple[float, float]:
 def largest_step_floats(base, direction, rows) -> float:
     """:func:`largest_step` for one robot."""
     t = 1.0
-    for c, lo, hi in rows:
+    for c, lo, hi, _ in rows:
         cb, cd = sparse_dot(c, base), sparse_dot(c, direction)
         tol = 1e-12 * (abs(lo) + abs(hi)) + 1e-300
         if not lo - tol <= cb <= hi + tol:
@@ -210,7 +238,7 @@ def largest_step_floats(base, direction, rows) -> float:
 
 
 def sample_controls_floats(ff, fb, rows, accel=None, start=None) -> tuple[list, float]:
-    """:func:`sample_controls` for one robot: lists of floats, rows as triples."""
+    """:func:`sample_controls` for one robot: lists of floats, rows as 4-tuples."""
     if accel is not None:
         both = rows + accel
         lo, hi = scale_interval_floats(ff, fb, both)
@@ -222,6 +250,11 @@ def sample_controls_floats(ff, fb, rows, accel=None, start=None) -> tuple[list, 
         design = [a + s * b for a, b in zip(ff, fb, strict=True)]
     else:
         full = [a + b for a, b in zip(ff, fb, strict=True)]
+        for terms, lo, hi, angle in rows:
+            if angle and len(terms) == 1:  # see bounded_controls
+                (j, c), = terms
+                low, high = sorted((lo / c, hi / c))
+                full[j] = min(max(full[j], low), high)
         s = -largest_step_floats([0.0] * len(full), full, rows)
         design = [-s * v for v in full]
     if accel is None:

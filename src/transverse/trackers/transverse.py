@@ -21,6 +21,7 @@ from ..functions.tube import Tube
 from . import lookahead
 from .base import Tracker
 from .bounded import (
+    ANGLE_ROW,
     Rows,
     bounded_controls,
     sample_controls,
@@ -193,7 +194,7 @@ class TransverseTracker(Tracker):
                 beta = comp.wrap_angle(sparse_dot(H, qs))
                 rows.append((tuple((j, h * sparse_dot(H, col)) for j, col in enumerate(columns)
                                    if sparse_dot(H, col) != 0),
-                             min(-bound - beta, 0.0), max(bound - beta, 0.0)))
+                             min(-bound - beta, 0.0), max(bound - beta, 0.0), True))
         if previous is None or not previous[1] or data["ba"] is None:
             return rows, None, None
         prev, period, _ = previous
@@ -202,7 +203,7 @@ class TransverseTracker(Tracker):
         for c, c_u, b in zip(data["Ca"].tolist(), data["Ca_u"].tolist(), data["ba"].tolist(),
                              strict=True):
             change = sum(a * w for a, w in zip(c, prev, strict=True))
-            accel.append((sparse(c_u), change - b * period, change + b * period))
+            accel.append((sparse(c_u), change - b * period, change + b * period, False))
             if change:
                 slow = min(slow, b * period / abs(change))
         start = [(1.0 - slow) * w if lim else 0.0
@@ -217,7 +218,7 @@ class TransverseTracker(Tracker):
         fixed = self._fixed_rows
         Ca, ba = veh.limits.rate_rows(veh.control_names)
         H, bound, _ = veh.angle_limits()
-        return {"fixed": [(sparse(c), lo, hi) for c, lo, hi in zip(
+        return {"fixed": [(sparse(c), lo, hi, False) for c, lo, hi in zip(
                     fixed.C.tolist(), fixed.lo.tolist(), fixed.hi.tolist(), strict=True)],
                 "Ca": Ca, "ba": ba if len(ba) else None,
                 "Ca_u": np.concatenate([Ca, np.zeros((len(ba), k))], axis=-1),
@@ -275,7 +276,7 @@ class TransverseTracker(Tracker):
         beta = comp.wrap_angle(q @ H.T)
         lo = np.minimum(-bound - beta, 0.0)
         hi = np.maximum(bound - beta, 0.0)
-        return fixed + Rows(C, lo, hi, names)
+        return fixed + Rows(C, lo, hi, tuple(ANGLE_ROW + name for name in names))
 
     def start(self, t, q, ref_pose) -> None:
         """Begin a run: the tube's first size fits the initial position error (its funnel,
