@@ -1,0 +1,64 @@
+"""Issue 15's acceptance on the shipped MuJoCo differential-drive robot (its limits read
+from its MJCF): from 1.5 m away with the heading 120 or 180 degrees off, at 50 and 100 Hz,
+it converges and holds the bound that feasibility states, without chattering."""
+
+import math
+
+import numpy as np
+import pytest
+
+from transverse import Reference, physics
+from transverse.trackers import tracker_for_reference
+
+#: a person walking, stopping, sidestepping, turning on the spot and backing up: segments of
+#: (duration s, forward m/s, sideways m/s, turn rate rad/s)
+WALKER = [(4.0, 1.0, 0.0, 0.0), (2.0, 0.0, 0.0, 0.0), (3.0, 0.0, 0.3, 0.0),
+          (2.0, 0.0, 0.0, math.pi / 4), (3.0, -0.4, 0.0, 0.0), (4.0, 0.8, 0.0, 0.2),
+          (12.0, 0.0, 0.0, 0.0)]
+
+#: the run and the part of it that is judged: fixed in advance, not read off the result
+DURATION, TRANSIENT = 30.0, 15.0
+
+#: reversals of the commanded v per second after the transient (sign changes between
+#: commands above 2 % of the top speed, so that a command resting at 0 while the reference
+#: stands still does not count): the tube's oscillation reverses v about twice per period
+#: of its angle, at most about 1 /s on these references; a chattering law reverses every
+#: few samples (the issue's report: 25-50 /s)
+MAX_FLIPS = 2.0
+
+
+def walker_csv(path) -> Reference:
+    """The walker recorded at 30 Hz with 5 mm of position noise, read back from CSV."""
+    walk = Reference.from_body_twist(WALKER, blend=0.6, name="walker")
+    t = np.linspace(0.0, walk.duration, int(round(walk.duration * 30)) + 1)
+    pose = walk.at(t).pose + np.random.default_rng(7).normal(0, 0.005, (len(t), 3)) * \
+        np.array([1.0, 1.0, 0.0])
+    np.savetxt(path, np.column_stack([t, pose]), delimiter=",", header="t,x,y,theta",
+               comments="")
+    return Reference.from_csv(path)
+
+
+@pytest.mark.parametrize("rate", [50.0, 100.0])
+@pytest.mark.parametrize("off", [120, 180])
+@pytest.mark.parametrize("name", ["still", "sideways", "spin", "stop-and-go", "tour",
+                                  "walker"])
+def test_the_mujoco_robot_converges_and_holds_the_stated_bound(name, off, rate, tmp_path):
+    ref = walker_csv(tmp_path / "walker.csv") if name == "walker" else Reference.builtin(name)
+    duration = min(DURATION, ref.duration) if ref.duration else DURATION
+    vehicle = physics.vehicle_for("unicycle")
+    tracker, feasibility = tracker_for_reference(vehicle, ref, "auto", rate=rate,
+                                                 duration=duration)
+    assert math.isfinite(feasibility.required)
+    p = ref.at(ref.t0).pose
+    q0 = [p[0] - 1.5 * math.cos(p[2]), p[1] - 1.5 * math.sin(p[2]), p[2] + math.radians(off)]
+    res = physics.run(tracker, ref, duration=duration, rate=rate, q0=q0)
+    m = res.metrics(transient=TRANSIENT)
+    assert m["holds"], m["max_position_error"]
+    after = res.t > res.t[0] + TRANSIENT
+    v = res.commanded[after, 0]
+    lim = vehicle.limits
+    sign = np.sign(v[np.abs(v) > 0.02 * lim.max_speed])
+    flips = np.count_nonzero(np.diff(sign) != 0) / (res.t[-1] - res.t[0] - TRANSIENT)
+    assert flips <= MAX_FLIPS
+    wheel = np.abs(res.commanded[:, 0]) + np.abs(res.commanded[:, 1]) * lim.wheel_track / 2
+    assert np.all(wheel <= lim.max_wheel_speed * (1 + 1e-9))
