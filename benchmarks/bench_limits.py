@@ -1,8 +1,15 @@
-"""Limits by design: for each built-in reference, the precision each vehicle can hold within
-its default limits (feasibility, stated before running) beside the four-arc wiggle's
-estimate, and runs of the kinematic unicycle from 1.5 m away, 120 and 180 degrees off, at
-50 and 100 Hz: whether the stated bound held after 15 s, the sign flips of v per second
-and the peak demand against the limits.
+"""Limits by design (issue 15): what each vehicle can hold within its default limits,
+stated before running, beside the physical estimates; then runs of the shipped MuJoCo
+differential drive and of the kinematic car within their limits.
+
+Prints three tables:
+1. per built-in reference: the feasibility (the smallest precision held after 3 s) of the
+   unicycle and the car at 50 and 100 Hz, beside the four-arc wiggle's estimate for the car
+   and the shift-and-turn estimate for the differential drive (docs/mathematics.md 10, 19);
+2. the MuJoCo robot from 1.5 m away, 120 and 180 degrees off: held after 15 s of 30, the
+   largest error after it, reversals of v per second, and the peak wheel speed and wheel
+   acceleration commanded as fractions of the limits;
+3. the kinematic car from the command line's default start, every built-in reference.
 
 Usage: python benchmarks/bench_limits.py
 """
@@ -10,73 +17,119 @@ Usage: python benchmarks/bench_limits.py
 from __future__ import annotations
 
 import math
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from transverse import Reference, Tracker, simulate
+from transverse import Reference, physics, simulate
 from transverse.errors import TransverseError
 from transverse.references import BUILTIN_REFERENCES
-from transverse.trackers import reference_arrays
+from transverse.report import default_initial
+from transverse.trackers import reference_arrays, tracker_for_reference
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_limits_physics import walker_csv
 
 
-def anchor_car(speed_sideways: float, lim, wheelbase: float) -> float:
-    """The four-arc wiggle's precision for a sideways speed s (docs/mathematics.md 10)."""
-    if speed_sideways <= 0:
+def car_anchor(s: float, lim, wheelbase: float) -> float:
+    """The four-arc wiggle's precision for a sideways speed s."""
+    if s <= 0:
         return 0.0
     R = wheelbase / math.tan(lim.max_steer)
-    return max(4 * R * speed_sideways / lim.max_speed,
-               math.sqrt(16 * R * lim.max_steer * speed_sideways / lim.max_steer_rate))
+    return max(4 * R * s / lim.max_speed,
+               math.sqrt(16 * R * lim.max_steer * s / lim.max_steer_rate))
+
+
+def drive_anchor(s: float, lim) -> float:
+    """A differential drive's: each shift of 2p sideways costs a turn on the spot and back
+    (pi track / 2 of wheel travel) and 2p of driving at the wheel speed, so
+    2p / ((pi b / 2 + 2p) / v_w) >= s, i.e. p >= pi b s / (4 (v_w - s))."""
+    if s <= 0:
+        return 0.0
+    return math.pi * lim.wheel_track * s / (4 * (lim.max_wheel_speed - s))
+
+
+def required(kind, ref, rate, duration):
+    try:
+        _, feas = tracker_for_reference(kind, ref, "auto", rate=rate, duration=duration)
+        return feas.required
+    except TransverseError:
+        return math.nan
 
 
 def main() -> None:
-    print("feasibility (m): the smallest precision held within the default limits, after 3 s")
-    print(f"{'reference':<12} {'unicycle 50':>12} {'unicycle 100':>13} {'car 50':>8} "
-          f"{'car 100':>8} {'car anchor':>10} {'time/s':>7}")
+    print("1. feasibility, m (inf: no tube carries it within the limits)")
+    print(f"{'reference':<12} {'uni 50':>7} {'uni 100':>8} {'estimate':>9} {'car 50':>7} "
+          f"{'car 100':>8} {'estimate':>9} {'s':>5}")
+    robot = physics.vehicle_for("unicycle").limits
     for name in BUILTIN_REFERENCES:
         ref = Reference.builtin(name)
         duration = None if ref.duration else 20.0
-        row, tic = [], time.perf_counter()
-        for kind in ("unicycle", "car"):
-            for rate in (50.0, 100.0):
-                tr = Tracker.for_vehicle(kind, 1.0, rate=rate)
-                try:
-                    row.append(tr.feasibility(ref, duration=duration).required)
-                except TransverseError:
-                    row.append(math.nan)
-        car = Tracker.for_vehicle("car", 1.0).vehicle
+        tic = time.perf_counter()
+        figures = [required(k, ref, r, duration) for k in ("unicycle", "car")
+                   for r in (50.0, 100.0)]
         times = np.linspace(ref.t0, ref.t0 + (duration or ref.duration), 400)
         _, twist = reference_arrays(ref.at(times))
-        lateral = np.max(np.abs(twist[:, 1]))  # the body frame's sideways speed
-        print(f"{name:<12} {row[0]:>12.3g} {row[1]:>13.3g} {row[2]:>8.3g} {row[3]:>8.3g} "
-              f"{anchor_car(float(lateral), car.limits, car.wheelbase):>10.3g} "
-              f"{time.perf_counter() - tic:>7.1f}")
+        s = float(np.max(np.abs(twist[:, 1])))  # the body frame's sideways speed
+        car = tracker_for_reference("car", Reference.builtin("still"), 1.0)[0].vehicle
+        print(f"{name:<12} {figures[0]:>7.3g} {figures[1]:>8.3g} "
+              f"{drive_anchor(s, robot):>9.3g} {figures[2]:>7.3g} {figures[3]:>8.3g} "
+              f"{car_anchor(s, car.limits, car.wheelbase):>9.3g} "
+              f"{time.perf_counter() - tic:>5.1f}")
     print()
-    print("unicycle (default limits) from 1.5 m behind, heading off; judged after 15 s of 30")
-    print(f"{'reference':<12} {'rate':>5} {'off':>5} {'precision':>9} {'holds':>6} "
-          f"{'max err':>8} {'flips/s':>8} {'|v|/lim':>8} {'accel/lim':>9}")
-    for name, precision in (("still", 0.1), ("sideways", 0.3), ("spin", 0.1),
-                            ("stop-and-go", 0.1), ("tour", 0.3), ("line", 0.1)):
+    print("2. MuJoCo differential drive, 1.5 m behind, judged after 15 s of 30")
+    print(f"{'reference':<12} {'rate':>5} {'off':>4} {'prec':>5} {'held':>5} {'max err':>8} "
+          f"{'rev/s':>6} {'wheel':>6} {'accel':>6} {'wall':>5}")
+    here = Path(".bench_limits_walker.csv")
+    try:
+        for name in ("still", "sideways", "spin", "stop-and-go", "tour", "walker"):
+            ref = walker_csv(here) if name == "walker" else Reference.builtin(name)
+            duration = min(30.0, ref.duration) if ref.duration else 30.0
+            for rate in (50.0, 100.0):
+                for off in (120, 180):
+                    veh = physics.vehicle_for("unicycle")
+                    tr, _ = tracker_for_reference(veh, ref, "auto", rate=rate,
+                                                  duration=duration)
+                    p = ref.at(ref.t0).pose
+                    q0 = [p[0] - 1.5 * math.cos(p[2]), p[1] - 1.5 * math.sin(p[2]),
+                          p[2] + math.radians(off)]
+                    tic = time.perf_counter()
+                    res = physics.run(tr, ref, duration=duration, rate=rate, q0=q0)
+                    m = res.metrics(transient=15.0)
+                    w, lim = res.commanded, veh.limits
+                    v = w[res.t > res.t[0] + 15, 0]
+                    sign = np.sign(v[np.abs(v) > 0.02 * lim.max_speed])
+                    rev = np.count_nonzero(np.diff(sign) != 0) / (duration - 15)
+                    wheel = np.abs(w[:, 0]) + np.abs(w[:, 1]) * lim.wheel_track / 2
+                    dw = np.diff(np.vstack([np.zeros(2), w]), axis=0) * rate
+                    accel = np.abs(dw[:, 0]) + np.abs(dw[:, 1]) * lim.wheel_track / 2
+                    print(f"{name:<12} {rate:>5.0f} {off:>4d} {tr.precision:>5.2f} "
+                          f"{m['holds']!s:>5} {m['max_position_error']:>8.3f} "
+                          f"{rev:>6.2f} {wheel.max() / lim.max_wheel_speed:>6.2f} "
+                          f"{accel.max() / lim.max_wheel_accel:>6.2f} "
+                          f"{time.perf_counter() - tic:>5.1f}")
+    finally:
+        here.unlink(missing_ok=True)
+    print()
+    print("3. kinematic car (small car's limits), default start, precision auto")
+    print(f"{'reference':<12} {'rate':>5} {'prec':>6} {'outcome':<44}")
+    for name in BUILTIN_REFERENCES:
         ref = Reference.builtin(name)
+        duration = None if ref.duration else 20.0
         for rate in (50.0, 100.0):
-            for off in (120, 180):
-                tr = Tracker.for_vehicle("unicycle", precision, rate=rate)
-                p = ref.at(ref.t0).pose
-                q0 = [p[0] - 1.5 * math.cos(p[2]), p[1] - 1.5 * math.sin(p[2]),
-                      p[2] + math.radians(off)]
-                res = simulate(tr, ref, q0, duration=30, rate=rate, midpoint=True)
-                m = res.metrics(transient=15)
-                w = res.commanded
-                lim = tr.vehicle.limits
-                v = w[res.t > 15, 0]
-                flips = np.count_nonzero(np.diff(np.sign(v)) != 0) / 15
-                wheel = np.abs(w[:, 0]) + np.abs(w[:, 1]) * lim.wheel_track / 2
-                accel = np.diff(np.vstack([np.zeros(2), w]), axis=0) * rate
-                wheel_accel = np.abs(accel[:, 0]) + np.abs(accel[:, 1]) * lim.wheel_track / 2
-                print(f"{name:<12} {rate:>5.0f} {off:>5d} {precision:>9.2f} "
-                      f"{m['holds']!s:>6} {m['max_position_error']:>8.3f} {flips:>8.2f} "
-                      f"{wheel.max() / lim.max_wheel_speed:>8.2f} "
-                      f"{wheel_accel.max() / lim.max_wheel_accel:>9.2f}")
+            tr, feas = tracker_for_reference("car", ref, "auto", rate=rate, duration=duration)
+            q0 = default_initial(tr.vehicle, ref.at(ref.t0).pose)
+            try:
+                res = simulate(tr, ref, q0, duration, rate=rate, midpoint=True)
+                m = res.metrics()
+                outcome = (f"held, settled {m['settling_time']:.1f} s" if m["holds"] else
+                           f"not held, max error {m['max_position_error']:.2f} m")
+            except TransverseError as err:
+                outcome = str(err)[:44]
+            stated = "inf" if not math.isfinite(feas.required) else f"{tr.precision:.2f}"
+            print(f"{name:<12} {rate:>5.0f} {stated:>6} {outcome:<44}")
 
 
 if __name__ == "__main__":

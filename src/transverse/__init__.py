@@ -34,7 +34,14 @@ from .lie import LarcResult, larc, lie_bracket
 from .references import BUILTIN_REFERENCES, Reference, ReferenceState, reference
 from .simulate import Result, TrackingErrors, simulate
 from .systems import ChainSystem, ControlAffineSystem
-from .trackers import ChartTracker, SE2Tracker, Tracker, TransverseTracker
+from .trackers import (
+    ChartTracker,
+    Feasibility,
+    SE2Tracker,
+    Tracker,
+    TransverseTracker,
+    tracker_for_reference,
+)
 from .vehicles import (
     Car,
     CarTrailers,
@@ -74,6 +81,7 @@ __all__ = [
     "ControlAffineSystem",
     "DimensionError",
     "DomainError",
+    "Feasibility",
     "FeedbackLaw",
     "InputFileError",
     "LarcResult",
@@ -109,5 +117,6 @@ __all__ = [
     "reference",
     "search_coefficients",
     "simulate",
+    "tracker_for_reference",
     "transversality_matrix",
 ]
