@@ -223,3 +223,49 @@ def test_the_one_robot_float_path_is_the_array_path():
         np.testing.assert_allclose(uf, u, atol=1e-12)
         assert (math.isnan(sf) and math.isnan(float(s))) or sf == pytest.approx(float(s))
         assert (rows + accel).holds(np.asarray(uf), rtol=1e-9)
+
+
+def _cli(*args) -> tuple[int, str]:
+    import contextlib
+    import io
+
+    from transverse import cli
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            status = cli.main([str(a) for a in args])
+        except SystemExit as stop:
+            status = stop.code
+    return status, err.getvalue()
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--reference", "line", "--max-speed", "0.2"],
+     r"the reference moves at 0\.5 m/s at t = 0 s, beyond this unicycle's max_speed 0\.2"),
+    (["--reference", "sideways", "--precision", "0.05"],
+     r"this unicycle can hold 0\.2\d+ m during t = .* s of this reference within its "
+     r"limits \(max_wheel_accel 4 binds\); asked 0\.05 m"),
+])
+def test_the_command_line_refuses_what_the_limits_cannot_do(tmp_path, args, message):
+    import re
+
+    out = tmp_path / "run"
+    status, err = _cli("track", "--vehicle", "unicycle", *args, "--out", out)
+    assert status == 2
+    assert len(err.strip().splitlines()) == 1 and re.search(message, err)
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_precision_auto_runs_what_the_vehicle_can_hold_and_writes_it(tmp_path):
+    import json
+
+    status, _ = _cli("track", "--vehicle", "unicycle", "--reference", "sideways",
+                     "--rate", "50", "--duration", "20", "--transient", "10",
+                     "--out", tmp_path)
+    assert status == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    need = m["feasibility"]["required_precision"]
+    assert m["precision"] >= need and m["precision"] == pytest.approx(need, rel=0.1)
+    assert m["status"] == "held"
+    assert m["max_abs_v"] <= m["limits"]["max_speed"]
