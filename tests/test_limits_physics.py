@@ -30,7 +30,7 @@ MAX_FLIPS = 2.0
 def walker_csv(path) -> Reference:
     """The walker recorded at 30 Hz with 5 mm of position noise, read back from CSV."""
     walk = Reference.from_body_twist(WALKER, blend=0.6, name="walker")
-    t = np.linspace(0.0, walk.duration, int(round(walk.duration * 30)) + 1)
+    t = np.linspace(0.0, walk.duration, round(walk.duration * 30) + 1)
     pose = walk.at(t).pose + np.random.default_rng(7).normal(0, 0.005, (len(t), 3)) * \
         np.array([1.0, 1.0, 0.0])
     np.savetxt(path, np.column_stack([t, pose]), delimiter=",", header="t,x,y,theta",
