@@ -17,7 +17,6 @@ Usage: python benchmarks/bench_limits.py
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -29,8 +28,22 @@ from transverse.references import BUILTIN_REFERENCES
 from transverse.report import default_initial
 from transverse.trackers import reference_arrays, tracker_for_reference
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_limits_physics import walker_csv
+#: a person walking, stopping, sidestepping, turning on the spot and backing up: segments of
+#: (duration s, forward m/s, sideways m/s, turn rate rad/s)
+WALKER = [(4.0, 1.0, 0.0, 0.0), (2.0, 0.0, 0.0, 0.0), (3.0, 0.0, 0.3, 0.0),
+          (2.0, 0.0, 0.0, math.pi / 4), (3.0, -0.4, 0.0, 0.0), (4.0, 0.8, 0.0, 0.2),
+          (12.0, 0.0, 0.0, 0.0)]
+
+
+def walker_csv(path) -> Reference:
+    """The walker (accelerations up to about 1.5 m/s^2) recorded at 30 Hz with 5 mm of
+    position noise, read back from CSV: the path a user's recorded walk takes."""
+    walk = Reference.from_body_twist(WALKER, blend=1.5, name="walker")
+    t = np.linspace(0.0, walk.duration, round(walk.duration * 30) + 1)
+    noise = np.random.default_rng(7).normal(0, 0.005, (len(t), 3)) * np.array([1, 1, 0])
+    np.savetxt(path, np.column_stack([t, walk.at(t).pose + noise]), delimiter=",",
+               header="t,x,y,theta", comments="")
+    return Reference.from_csv(path)
 
 
 def car_anchor(s: float, lim, wheelbase: float) -> float:

@@ -10,12 +10,6 @@ import pytest
 from transverse import Reference, physics
 from transverse.trackers import tracker_for_reference
 
-#: a person walking, stopping, sidestepping, turning on the spot and backing up: segments of
-#: (duration s, forward m/s, sideways m/s, turn rate rad/s)
-WALKER = [(4.0, 1.0, 0.0, 0.0), (2.0, 0.0, 0.0, 0.0), (3.0, 0.0, 0.3, 0.0),
-          (2.0, 0.0, 0.0, math.pi / 4), (3.0, -0.4, 0.0, 0.0), (4.0, 0.8, 0.0, 0.2),
-          (12.0, 0.0, 0.0, 0.0)]
-
 #: the run and the part of it that is judged: fixed in advance, not read off the result
 DURATION, TRANSIENT = 30.0, 15.0
 
@@ -27,25 +21,12 @@ DURATION, TRANSIENT = 30.0, 15.0
 MAX_FLIPS = 2.0
 
 
-def walker_csv(path) -> Reference:
-    """The walker recorded at 30 Hz with 5 mm of position noise, read back from CSV."""
-    walk = Reference.from_body_twist(WALKER, blend=1.5, name="walker")  # ~1.5 m/s^2 at most
-    t = np.linspace(0.0, walk.duration, round(walk.duration * 30) + 1)
-    pose = walk.at(t).pose + np.random.default_rng(7).normal(0, 0.005, (len(t), 3)) * \
-        np.array([1.0, 1.0, 0.0])
-    np.savetxt(path, np.column_stack([t, pose]), delimiter=",", header="t,x,y,theta",
-               comments="")
-    return Reference.from_csv(path)
-
-
-@pytest.mark.parametrize("rate", [50.0, 100.0])
-@pytest.mark.parametrize("off", [120, 180])
-# the walker CSV (WALKER below) is not among them yet: the robot settles within 0.11 m by
-# t = 10 s, then loses it where the walker goes from backing up to walking on (t = 14 s:
-# 1.38 m at 50 Hz against the stated 0.26 m); see issue 15's note
+# a walker CSV (benchmarks/bench_limits.py) is not among them yet: the robot settles
+# within 0.11 m by t = 10 s, then loses it where the walker goes from backing up to
+# walking on (t = 14 s: 1.38 m at 50 Hz against the stated 0.26 m); see issue 15's note
 @pytest.mark.parametrize("name", ["still", "sideways", "spin", "stop-and-go", "tour"])
-def test_the_mujoco_robot_converges_and_holds_the_stated_bound(name, off, rate, tmp_path):
-    ref = walker_csv(tmp_path / "walker.csv") if name == "walker" else Reference.builtin(name)
+def test_the_mujoco_robot_converges_and_holds_the_stated_bound(name, off, rate):
+    ref = Reference.builtin(name)
     duration = min(DURATION, ref.duration) if ref.duration else DURATION
     vehicle = physics.vehicle_for("unicycle")
     tracker, feasibility = tracker_for_reference(vehicle, ref, "auto", rate=rate,
