@@ -24,6 +24,8 @@ MAX_FLIPS = 2.0
 # a walker CSV (benchmarks/bench_limits.py) is not among them yet: the robot settles
 # within 0.11 m by t = 10 s, then loses it where the walker goes from backing up to
 # walking on (t = 14 s: 1.38 m at 50 Hz against the stated 0.26 m); see issue 15's note
+@pytest.mark.parametrize("rate", [50.0, 100.0])
+@pytest.mark.parametrize("off", [120, 180])
 @pytest.mark.parametrize("name", ["still", "sideways", "spin", "stop-and-go", "tour"])
 def test_the_mujoco_robot_converges_and_holds_the_stated_bound(name, off, rate):
     ref = Reference.builtin(name)
