@@ -48,7 +48,7 @@ class Feasibility:
     Attributes
     ----------
     t : (T,) array
-        Sample times of the reference (the tracker's control rate).
+        Sample times of the reference (the tracker's control rate, at most STEP_RATE).
     precision : (T,) array
         The smallest precision (m) that can be held at each time (inf where no tube up to
         LARGEST_RADIUS can carry the reference).
@@ -142,14 +142,17 @@ def feasibility(tracker, reference, *, duration: float | None = None, t0: float 
     if duration is None:
         duration = (20.0 if reference.duration is None
                     else reference.t0 + reference.duration - start)
-    h = 1.0 / tracker.rate
+    # the angles' motion at the control rate, or at STEP_RATE if that is slower: it moves
+    # them by at most max_angle_step * rate / STEP_RATE per step, which the midpoint rule
+    # follows closely
+    h = 1.0 / min(tracker.rate, STEP_RATE)
     steps = max(1, int(np.ceil(duration / h)))
     t = start + h * np.arange(steps + 1)
     ref = reference.at(t)
     _, xi = reference_arrays(ref)
     _check_reference(veh, t, ref, xi)
 
-    m, k = veh.n_controls, tracker.n_angles
+    k = tracker.n_angles
     C, b = veh.limits.control_rows(veh.control_names)
     Ca, ba = veh.limits.rate_rows(veh.control_names)
     top = tracker.max_angle_step * tracker.rate
@@ -158,15 +161,52 @@ def feasibility(tracker, reference, *, duration: float | None = None, t0: float 
              *(_row_name(veh, "rates", i) for i in range(len(ba)))]
     radii = SMALLEST_RADIUS * RADIUS_STEP ** np.arange(
         int(np.ceil(np.log(LARGEST_RADIUS / SMALLEST_RADIUS) / np.log(RADIUS_STEP))) + 1)
+    peak = np.full((steps + 1, len(radii), len(names)), np.inf)
+    judged = t >= t[0] + min(float(transient), 0.5 * float(duration))
+    # smallest tubes first, a few at a time: once every judged time has a tube that carries
+    # it, the larger ones cannot lower the requirement
+    for chunk in range(0, len(radii), RADII_PER_PASS):
+        part = slice(chunk, chunk + RADII_PER_PASS)
+        peak[:, part] = _peaks(tracker, radii[part], xi, h, margin, (C, b, Ca, ba, top))
+        if np.all(np.any(np.all(peak[judged, :chunk + RADII_PER_PASS] <= 1, axis=-1),
+                         axis=1)):
+            break
+    ok = np.all(peak <= 1, axis=-1)  # (T, R)
+    first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), -1)
+    need = np.where(first >= 0, radii[np.maximum(first, 0)] / tracker.tube_fraction, np.inf)
+    # the limit that stops the next smaller tube (the largest one if none carries it)
+    below = np.where(first > 0, first - 1, np.where(first < 0, len(radii) - 1, 0))
+    rows = np.argmax(peak[np.arange(len(t)), below], axis=-1)
+    return Feasibility(t, need, tuple(names[r] for r in rows), margin,
+                       min(float(transient), 0.5 * float(duration)))
+
+
+#: starting angles per axis of the torus, by number of angles
+STARTS = {1: 8, 2: 3, 3: 2}
+#: the largest rate the angles' motion on the tube is integrated at, Hz
+STEP_RATE = 50.0
+#: tube sizes integrated together
+RADII_PER_PASS = 8
+
+
+def _peaks(tracker, radii, xi, h, margin, limits) -> np.ndarray:
+    """The largest load of each limit row over the starts, per time and tube: (T, R, rows).
+
+    The angles' motion on each tube of radius ``radii`` (R,), from STARTS per axis, with
+    the reference's body twist ``xi`` (T, 3) sampled every h seconds.
+    """
+    C, b, Ca, ba, top = limits
+    m, k = tracker.vehicle.n_controls, tracker.n_angles
     sizes = [tracker.sizing(r) for r in radii]
     a = np.array([s[0] for s in sizes])[:, None]  # (R, 1): one tube per row of the batch
     bb = np.array([s[1] for s in sizes])[:, None]
     size = (a, bb, 0.0, 0.0)
-    alpha = np.broadcast_to(torus_grid(k, STARTS[k] if k in STARTS else 2),
-                            (len(radii), STARTS.get(k, 2) ** k, k)).copy()  # (R, S, k)
+    starts = STARTS.get(k, 2)
+    alpha = np.broadcast_to(torus_grid(k, starts), (len(radii), starts ** k, k)).copy()
     pose = np.zeros(3)
     q_rel = tracker.on_tube(alpha, size)
-    peak = np.zeros((steps + 1, len(radii), len(names)))
+    steps = len(xi) - 1
+    peak = np.zeros((steps + 1, len(radii), len(b) + k + len(ba)))
     w_prev = None
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for i in range(steps + 1):  # time steps: every tube and start at once
@@ -186,18 +226,7 @@ def feasibility(tracker, reference, *, duration: float | None = None, t0: float 
             u_mid, _ = tracker.split_sized(size, q_mid, mid, pose, 0.5 * (xi[i] + xi[i + 1]))
             alpha = alpha + h * u_mid[..., m:]
             q_rel = tracker.on_tube(alpha, size, q_mid)
-    ok = np.all(peak <= 1, axis=-1)  # (T, R)
-    first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), -1)
-    need = np.where(first >= 0, radii[np.maximum(first, 0)] / tracker.tube_fraction, np.inf)
-    # the limit that stops the next smaller tube (the largest one if none carries it)
-    below = np.where(first > 0, first - 1, np.where(first < 0, len(radii) - 1, 0))
-    rows = np.argmax(peak[np.arange(len(t)), below], axis=-1)
-    return Feasibility(t, need, tuple(names[r] for r in rows), margin,
-                       min(float(transient), 0.5 * float(duration)))
-
-
-#: starting angles per axis of the torus, by number of angles
-STARTS = {1: 8, 2: 3, 3: 2}
+    return peak
 
 
 def _row_name(veh, kind: str, i: int) -> str:
