@@ -20,7 +20,7 @@ from transverse.baselines import (
 )
 from transverse.errors import DomainError, ParameterError
 from transverse.simulate import simulate
-from transverse.vehicles import Car
+from transverse.vehicles import Car, Limits, Unicycle
 
 CLASSICAL = [KanayamaTracker, SamsonTracker, MorinSamsonTracker]
 ALL = [*CLASSICAL, DixonTracker]
@@ -30,6 +30,13 @@ CIRCLE_START = np.array([0.0, -0.3, 0.3])
 STILL_START = np.array([0.0, 0.3, 0.0])
 #: circle's radius 2 m at 0.5 m/s
 V_R, OMEGA_R = 0.5, 0.25
+
+
+def kinematic() -> Unicycle:
+    """The kinematic unicycle of the sources' theorems: controls unbounded and instantaneous
+    (a classical law's commands are clipped into a real vehicle's limits, which the theorems
+    do not cover; the limited case is tested in tests/test_bounded.py)."""
+    return Unicycle(limits=Limits.unlimited())
 
 
 def robot_errors(result):
@@ -133,7 +140,9 @@ def test_classical_trackers_do_not_regulate_a_lateral_offset(cls):
 
 @pytest.mark.parametrize("eps1", [0.18, 0.05])
 def test_dixon_regulates_a_lateral_offset_to_its_ball(eps1):
-    r = simulate(DixonTracker(eps1=eps1), "still", STILL_START, 15.0, rate=100)
+    # the paper's claim is for the kinematic model: at eps1 = 0.05 the law asks up to 7.7 m/s
+    # of a wheel, the default robot's are clipped to 1.95 m/s, and the ball is not reached
+    r = simulate(DixonTracker(kinematic(), eps1=eps1), "still", STILL_START, 15.0, rate=100)
     ex, _, eth = robot_errors(r)
     assert r.errors.position[-1] < eps1 + 1e-3 < 0.3
     assert np.abs(r.errors.heading[-1]) < eps1 + 1e-3
@@ -149,7 +158,7 @@ def test_dixon_lyapunov_identity_along_a_run(reference, q0):
     """w = 2 e_y - e_theta e_x, z~ = (e_theta, e_x) - z_d: V = (w^2 + |z~|^2) / 2 has
     V' = -k1 w^2 - k2 |z~|^2 exactly, and |z_d(t)| = delta_d(t) = alpha0 exp(-alpha1 t)
     + eps1."""
-    tr = DixonTracker()
+    tr = DixonTracker(kinematic())  # the identity is the kinematic model's: no clipping
     g = tr.gains
     r = simulate(tr, reference, q0, 6.0)
     ex, ey, eth = robot_errors(r)
@@ -224,5 +233,9 @@ def test_a_car_is_refused(cls):
 
 
 def test_morin_samson_refuses_a_heading_error_of_a_right_angle():
+    # The law's domain, for the kinematic model: at a right angle (cos = 6e-17 in floats)
+    # the law asks for v ~ 1e16 and the robot leaves the domain at the first sample. A
+    # limited robot's clipped command keeps it inside, so the run is not refused.
     with pytest.raises(DomainError, match="pi/2"):
-        simulate(MorinSamsonTracker(), "circle", [0.0, 0.0, np.pi / 2], 1.0, rate=100)
+        simulate(MorinSamsonTracker(kinematic()), "circle", [0.0, 0.0, np.pi / 2], 1.0,
+                 rate=100)

@@ -24,6 +24,10 @@ from transverse.systems import ChainSystem
 from transverse.trackers import ChartTracker, SE2Tracker, Tracker, TransverseTracker
 
 RNG_SEED = 7
+#: the theory's unbounded law: the kinematic model (no vehicle limits) and no bound on the
+#: angles' rate, so that the tracker's output is u_ff + u_fb (the limited case is tested in
+#: tests/test_bounded.py)
+UNBOUNDED = {"limits": tv.Limits.unlimited(), "max_angle_step": 1e9}
 CHARTS = [("unicycle", "local", {}), ("unicycle", "global", {}), ("car", "local", {}),
           ("car", "local", {"wheelbase": 0.3}), ("unicycle-trailers", None, {})]
 
@@ -83,25 +87,35 @@ def with_size(tracker, size):
 
 @pytest.mark.parametrize(("kind", "chart", "params"), CHARTS)
 def test_the_compiled_chart_path_is_law_17(kind, chart, params):
-    """The one-robot path (compiled from chart_controls) against (a) the array path and
-    (b) law (17) as matrices: H U = e^{A x1} (K + g0_1 A) e^{-A x1} x~ - g0 + df/dt, with
+    """The one-robot path (compiled from chart_controls), both of its parts, against (a) the
+    array path and (b) law (17) as matrices, split as in docs/mathematics.md section 19:
+    H U_fb = e^{A x1} K e^{-A x1} x~ and H U_ff = g0_1 A x~ - g0 + df/dt, so that
+    H (U_ff + U_fb) = e^{A x1} (K + g0_1 A) e^{-A x1} x~ - g0 + df/dt, with
     H = [g1(f) | g2 | -df/dalpha] and u = N w, f = D(a, b) f_unit and df/dt =
-    f (p a'/a + q b'/b), all built here from the chart and the function's own values."""
-    tracker = tv.Tracker.for_vehicle(kind, 0.3, chart=chart, gain=0.7, **params)
+    f (p a'/a + q b'/b), all built here from the chart and the function's own values; and
+    (c) the tracker's output is u_ff + u_fb where nothing bounds it."""
+    # the unbounded law of the theory (the kinematic model, no angle-rate bound)
+    tracker = tv.Tracker.for_vehicle(kind, 0.3, chart=chart, gain=0.7, **UNBOUNDED, **params)
     assert tracker._kernel is not None
     ch, n = tracker.chart, tracker.chart.n
     A = chain_shift(n)
     K = -0.7 * np.eye(n)
     p, qe = (np.array(e, dtype=float) for e in dilation_exponents(n))
     rng = np.random.default_rng(RNG_SEED)
+    m = tracker.vehicle.n_controls
     for q, pose, twist, alpha, size in random_states(tracker, rng, 25):
         with_size(tracker, size)
-        w, alpha_dot = tracker.evaluate(0.0, q, alpha, pose, twist)  # compiled (1-D)
-        w_arr, ad_arr = tracker.evaluate(np.zeros(1), q[None], alpha[None], pose[None],
-                                         twist[None])  # the array path (a batch of one)
-        np.testing.assert_allclose(w, w_arr[0], rtol=1e-12, atol=1e-12 * np.abs(w).max())
-        np.testing.assert_allclose(alpha_dot, ad_arr[0], rtol=1e-12,
-                                   atol=1e-12 * np.abs(alpha_dot).max())
+        compiled = tracker._split_floats(q, alpha, pose, twist, size)  # the kernel, 1-D
+        assert compiled is not None
+        arrays = tracker.split(np.zeros(1), q[None], alpha[None], pose[None],
+                               twist[None])  # the array path (a batch of one)
+        for part, part_arr in zip(compiled, arrays, strict=True):  # ff, then fb
+            for sl in (slice(None, m), slice(m, None)):  # controls, angle rates
+                np.testing.assert_allclose(part[sl], part_arr[0, sl], rtol=1e-12,
+                                           atol=1e-12 * np.abs(part[sl]).max())
+        ff, fb = compiled
+        w, alpha_dot = tracker.evaluate(0.0, q, alpha, pose, twist)
+        np.testing.assert_array_equal(np.r_[w, alpha_dot], ff + fb)  # s = 1: nothing binds
         x, N, g0 = (np.array(v, dtype=float) for v in ch.terms(
             list(tracker.vehicle.relative(q, pose)), list(twist)))
         a, b, ra, rb = size
@@ -109,10 +123,16 @@ def test_the_compiled_chart_path_is_law_17(kind, chart, params):
         f = tracker._unit.value(alpha) * scale
         df = tracker._unit.jacobian(alpha) * scale[:, None]
         H = np.column_stack([ChainSystem(n).G(f), -df])
-        U = np.r_[N.reshape(2, 2) @ w, alpha_dot]  # (u1, u2) = N w
+
+        def U(u, N=N):  # (u1, u2) = N w, then the angle rates
+            return np.r_[N.reshape(2, 2) @ u[:m], u[m:]]
+
         e = expm(A * x[0])
-        rhs = e @ (K + g0[0] * A) @ np.linalg.inv(e) @ (x - f) - g0 + f * (p * ra + qe * rb)
-        np.testing.assert_allclose(H @ U, rhs, rtol=1e-9, atol=1e-9 * np.abs(rhs).max())
+        rhs_fb = e @ K @ np.linalg.inv(e) @ (x - f)
+        rhs_ff = g0[0] * A @ (x - f) - g0 + f * (p * ra + qe * rb)
+        for u, rhs in ((ff, rhs_ff), (fb, rhs_fb), (ff + fb, rhs_ff + rhs_fb)):
+            np.testing.assert_allclose(H @ U(u), rhs, rtol=1e-9,
+                                       atol=1e-9 * np.abs(rhs).max())
 
 
 def se2_matrix(x, y, th):
@@ -121,19 +141,27 @@ def se2_matrix(x, y, th):
 
 
 def test_the_compiled_se2_path_is_the_se2_law():
-    """The one-robot path against (a) the array path and (b) the law with group matrices:
+    """The one-robot path, both of its parts, against (a) the array path and (b) the law
+    with group matrices, split as in docs/mathematics.md section 19: A(alpha) u_ff =
+    Ad_{g~^-1} xi_r + f^-1 df/dt and A(alpha) u_fb = Ad_{g~^-1} lambda(z), so that
     A(alpha)(v, omega, alpha_dot) = Ad_{g~^-1}(xi_r + lambda(z)) + f^-1 df/dt, z = g~ f^-1,
-    f^-1 df/dalpha and f^-1 df/dt by central differences of the homogeneous matrix of f."""
-    tracker = tv.Tracker.for_vehicle("unicycle", 0.3, gain=1.3)
+    f^-1 df/dalpha and f^-1 df/dt by central differences of the homogeneous matrix of f;
+    and (c) the tracker's output is u_ff + u_fb where nothing bounds it."""
+    # the unbounded law of the theory (the kinematic model, no angle-rate bound)
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.3, gain=1.3, **UNBOUNDED)
     k = 1.3
     rng = np.random.default_rng(RNG_SEED)
     for q, pose, twist, alpha, size in random_states(tracker, rng, 25):
         with_size(tracker, size)
+        out = np.array(tracker._kernel(q.tolist(), pose.tolist(), twist.tolist(),
+                                       alpha.tolist(), size))  # the kernel: [*ff, *fb]
+        ff, fb = out[:3], out[3:]
+        ff_arr, fb_arr = tracker.split(np.zeros(1), q[None], alpha[None], pose[None],
+                                       twist[None])  # the array path (a batch of one)
+        np.testing.assert_allclose(ff, ff_arr[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fb, fb_arr[0], rtol=1e-12, atol=1e-12)
         w, alpha_dot = tracker.evaluate(0.0, q, alpha, pose, twist)
-        w_arr, ad_arr = tracker.evaluate(np.zeros(1), q[None], alpha[None], pose[None],
-                                         twist[None])
-        np.testing.assert_allclose(w, w_arr[0], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(alpha_dot, ad_arr[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(np.r_[w, alpha_dot], ff + fb)  # s = 1: nothing binds
         a, b, ra, rb = size
 
         def F(al, a=a, b=b):
@@ -152,12 +180,18 @@ def test_the_compiled_se2_path_is_the_se2_law():
         Z = g_err @ np.linalg.inv(Fa)
         zp, zth = Z[:2, 2], np.arctan2(Z[1, 0], Z[0, 0])
         lam = np.r_[-k * zp + k * zth * np.array([-zp[1], zp[0]]), -k * zth]
-        u = twist + lam  # xi_r + lambda(z), body twists (a, b, omega)
         R, p = g_err[:2, :2], g_err[:2, 2]
-        ad_inv = np.r_[R.T @ (u[:2] + u[2] * np.array([-p[1], p[0]])), u[2]]
+
+        def ad_inv(u, R=R, p=p):  # Ad_{g~^-1} of a body twist (a, b, omega)
+            return np.r_[R.T @ (u[:2] + u[2] * np.array([-p[1], p[0]])), u[2]]
+
         A_mat = np.array([[1, 0, -w_alpha[0]], [0, 0, -w_alpha[1]], [0, 1, -w_alpha[2]]])
-        np.testing.assert_allclose(A_mat @ np.r_[w, alpha_dot], ad_inv + w_t, rtol=1e-6,
-                                   atol=1e-6 * np.abs(ad_inv).max())
+        # xi_r + lambda(z): the whole law, with the tolerance relative to Ad_{g~^-1} of it
+        whole = ad_inv(twist + lam)
+        np.testing.assert_allclose(A_mat @ (ff + fb), whole + w_t, rtol=1e-6,
+                                   atol=1e-6 * np.abs(whole).max())
+        for u, rhs in ((ff, ad_inv(twist) + w_t), (fb, ad_inv(lam))):
+            np.testing.assert_allclose(A_mat @ u, rhs, rtol=1e-6, atol=1e-6 * np.abs(rhs).max())
 
 
 # --- the tube in time -------------------------------------------------------------------
@@ -167,8 +201,9 @@ def test_a_shrinking_se2_tube_keeps_z_exactly_exponential(ref_name):
     """SE(2) with a funnel: the first tube fits the initial error and shrinks; with f^-1
     df/dt compensated, z_p(t) = e^{-k t} z_p(0) and z_theta(t) = e^{-k t} z_theta(0) still
     hold, and the precision is met once the tube has closed."""
-    veh = tv.Unicycle()
-    tracker = SE2Tracker(veh, 0.2, gain=1.0, funnel_rate=1.0)
+    # exact exponential decay is the unbounded law's: no limits, no angle-rate bound
+    veh = tv.Unicycle(limits=tv.Limits.unlimited())
+    tracker = SE2Tracker(veh, 0.2, gain=1.0, funnel_rate=1.0, max_angle_step=1e9)
     ref = tv.Reference.builtin(ref_name)
     q0 = ref.at(ref.t0).pose + np.array([1.2, -0.9, 2.0])
     res = tv.simulate(tracker, ref, q0, 12.0, rtol=1e-11, atol=1e-12)

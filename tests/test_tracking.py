@@ -22,6 +22,13 @@ from transverse.systems import ChainSystem
 CHARTS = [("unicycle", "local"), ("unicycle", "global"), ("car", "local")]
 TRACKERS = [("unicycle", "se2"), *CHARTS]
 
+#: the theory's kinematic model: controls unbounded and instantaneous (every vehicle has its
+#: real limits by default; the limited case is tested in tests/test_bounded.py)
+KINEMATIC = {"limits": tv.Limits.unlimited()}
+#: and the angles' rate unbounded too (its default bound, 0.4 rad per sample at 100 Hz,
+#: holds even without vehicle limits): the law is then exactly the unbounded one, z' = K z
+UNBOUNDED = {**KINEMATIC, "max_angle_step": 1e9}
+
 
 def start_near(ref: tv.Reference, vehicle: tv.Vehicle, offset: float) -> np.ndarray:
     """A start ``offset`` off the reference's initial pose in x, y and heading."""
@@ -98,7 +105,8 @@ def test_chart_domains_and_relative_configuration():
 @pytest.mark.parametrize("ref_name", ["sideways", "spin", "circle"])
 def test_chart_law_gives_z_equals_expm_Kt_in_the_world_frame(kind, chart, ref_name):
     """Prop. 3 through a chart: z = e^{-A x1}(Phi(q_rel) - f(alpha)) obeys z(t) = e^{Kt} z(0)."""
-    tracker = tv.Tracker.for_vehicle(kind, 0.5, chart=chart)
+    # z' = K z is the unbounded law's: no limits, no angle-rate bound (the theory's model)
+    tracker = tv.Tracker.for_vehicle(kind, 0.5, chart=chart, **UNBOUNDED)
     ref = tv.Reference.builtin(ref_name)
     res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.2), 3.0,
                       rtol=1e-11, atol=1e-12)
@@ -112,7 +120,8 @@ def test_chart_law_gives_z_equals_expm_Kt_in_the_world_frame(kind, chart, ref_na
 def test_the_funnel_keeps_z_equals_expm_Kt_while_the_tube_shrinks(kind):
     """A start far outside the tube: the first tube fits the error and shrinks; the law
     compensates df/dt, so z' = K z still holds exactly and the precision is met after it."""
-    tracker = tv.Tracker.for_vehicle(kind, 0.1, chart="local")
+    # z' = K z is the unbounded law's: no limits, no angle-rate bound (the theory's model)
+    tracker = tv.Tracker.for_vehicle(kind, 0.1, chart="local", **UNBOUNDED)
     ref = tv.Reference.builtin("sideways")
     res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.4), 3.0,
                       rtol=1e-11, atol=1e-12)
@@ -132,7 +141,8 @@ def test_the_funnel_keeps_z_equals_expm_Kt_while_the_tube_shrinks(kind):
 @pytest.mark.parametrize("ref_name", ["sideways", "spin", "figure8", "still"])
 def test_se2_law_gives_exponential_z_in_the_world_frame(ref_name):
     """SE(2): z = g~ f(alpha)^-1 has z_p(t) = e^{-k1 t} z_p(0), z_th(t) = e^{-k2 t} z_th(0)."""
-    tracker = tv.Tracker.for_vehicle("unicycle", 0.3, gain=1.5)
+    # exact exponential decay is the unbounded law's: no limits, no angle-rate bound
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.3, gain=1.5, **UNBOUNDED)
     ref = tv.Reference.builtin(ref_name)
     q0 = start_near(ref, tracker.vehicle, 0.0) + np.array([0.4, -0.3, 2.5])  # heading off 2.5
     res = tv.simulate(tracker, ref, q0, 3.0, rtol=1e-11, atol=1e-12)
@@ -198,10 +208,13 @@ def loop_for(kind: str, precision: float) -> tuple[float, bool]:
 @pytest.mark.parametrize("ref_name", tv.BUILTIN_REFERENCES)
 @pytest.mark.parametrize("kind", ["unicycle", "car"])
 def test_every_vehicle_tracks_every_reference_within_precision(kind, ref_name, precision):
-    tracker = tv.Tracker.for_vehicle(kind, precision)
+    rate, midpoint = loop_for(kind, precision)
+    # the kinematic tracking bound is the theory's model's; the tracker is designed for the
+    # loop's rate (angle steps up to 0.4 rad per sample: at 2 kHz it binds on sideways and
+    # tour, and the bound still holds)
+    tracker = tv.Tracker.for_vehicle(kind, precision, rate=rate, **KINEMATIC)
     ref = tv.Reference.builtin(ref_name)
     duration = 25.0 if ref.duration is None else ref.duration
-    rate, midpoint = loop_for(kind, precision)
     res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.1), duration,
                       rate=rate, midpoint=midpoint)
     # K = -I: after 10 s the decaying error is e^-10 ~ 5e-5 of its start.
@@ -236,24 +249,49 @@ def test_unicycle_charts_all_hold_the_bound(chart, ref_name):
     ("unicycle", 100.0), ("unicycle", 1000.0), ("car", 1000.0),
 ])
 def test_sampled_data_rates_that_hold_the_bound(kind, rate):
-    """Rates enough for precision 0.2 on sideways and circle; the car at 100 Hz is not (see
-    the next test)."""
+    """Rates enough for precision 0.2 on sideways and circle, for the theory's kinematic
+    model (the small car with its real limits cannot carry sideways at all: see the next
+    test)."""
     for ref_name in ("sideways", "circle"):
-        tracker = tv.Tracker.for_vehicle(kind, 0.2)
+        # the theory's kinematic model, the tracker designed for the loop's rate
+        tracker = tv.Tracker.for_vehicle(kind, 0.2, rate=rate, **KINEMATIC)
         ref = tv.Reference.builtin(ref_name)
         res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.1), 20.0, rate=rate)
         assert res.errors.position[res.t >= 10.0].max() <= 0.2
 
 
 def test_car_at_100_hz_is_refused_with_a_clear_error_when_it_cannot_keep_up():
+    """The small car (its default limits) designed for 100 Hz cannot carry ``sideways`` in
+    any tube (docs/mathematics.md section 19): feasibility says so before running, with the
+    limit that binds. Run anyway, the loop keeps every limit, falls behind and reports that
+    the bound was not held; it does not raise."""
     tracker = tv.Tracker.for_vehicle("car", 0.1)
+    assert tracker.rate == 100.0
     ref = tv.Reference.builtin("sideways")
-    with pytest.raises((tv.DomainError, tv.NonFiniteError), match="100 Hz"):
-        tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.4), 20.0, rate=100.0)
+    # sideways slides at a constant body twist: its first 5 s say what the rest would
+    feasible = tracker.feasibility(ref, duration=5.0)
+    assert np.isinf(feasible.required)
+    with pytest.raises(tv.ParameterError, match="cannot carry this reference within its "
+                                                 "limits at any precision"):
+        feasible.check(0.1, "this car")
+    res = tv.simulate(tracker, ref, start_near(ref, tracker.vehicle, 0.4), 20.0, rate=100.0)
+    metrics = res.metrics(transient=10.0)
+    lim = tracker.vehicle.limits
+    assert not any(metrics["limit_violations"].values())
+    assert np.abs(res.commanded[:, 0]).max() <= lim.max_speed * (1 + 1e-9)
+    assert np.abs(res.commanded[:, 1]).max() <= lim.max_steer_rate * (1 + 1e-9)
+    # the speed's changes, from rest before the first sample
+    assert (np.abs(np.diff(res.commanded[:, 0], prepend=0.0)).max() * 100.0
+            <= lim.max_accel * (1 + 1e-9))
+    assert np.abs(res.q[:, 3]).max() <= lim.max_steer * (1 + 1e-9)
+    assert metrics["status"] == "not held" and "above the bound" in metrics["status_reason"]
+    assert res.errors.position[-1] > 1.0
 
 
 def test_a_batch_runs_as_arrays_and_equals_single_runs():
-    tracker = tv.Tracker.for_vehicle("unicycle", 0.2)
+    # the theory's kinematic model: with acceleration limits a robot's command depends on
+    # the batch it runs in (reported; the limited case is tested in tests/test_bounded.py)
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2, **KINEMATIC)
     rng = np.random.default_rng(3)
     q0 = np.column_stack([rng.uniform(-1, 1, (5, 2)), rng.uniform(-3, 3, 5)])
     batch = tv.simulate(tracker, "figure8", q0, 5.0, rate=200.0)
@@ -264,7 +302,9 @@ def test_a_batch_runs_as_arrays_and_equals_single_runs():
 
 
 def test_step_advances_alpha_with_the_held_rate_over_irregular_periods():
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    # the stepping rule of the unbounded law: no acceleration limit ties a step's command to
+    # the previous one (the limited case is tested in tests/test_bounded.py)
+    tracker = tv.Tracker.for_vehicle("car", 0.3, **KINEMATIC)
     ref = tv.Reference.builtin("circle")
     q = np.array([0.1, -0.1, 0.1, 0.0])
     times = [0.0, 0.013, 0.02, 0.05]
@@ -280,7 +320,9 @@ def test_step_advances_alpha_with_the_held_rate_over_irregular_periods():
 
 
 def test_step_with_a_hold_gives_the_controls_of_the_hold_midpoint():
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    # the stepping rule of the unbounded law: no acceleration limit ties a step's command to
+    # the previous one (the limited case is tested in tests/test_bounded.py)
+    tracker = tv.Tracker.for_vehicle("car", 0.3, **KINEMATIC)
     ref = tv.Reference.builtin("circle")
     q = np.array([0.1, -0.1, 0.1, 0.05])
     hold = 0.01
@@ -308,7 +350,9 @@ def test_predict_pose_follows_a_constant_body_twist_exactly():
 
 
 def test_the_midpoint_loop_is_tracker_step_with_a_hold_and_second_order():
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    # the orders of the unbounded law's sampled loops against its continuous one: the
+    # theory's model, no angle-rate bound
+    tracker = tv.Tracker.for_vehicle("car", 0.3, **UNBOUNDED)
     ref = tv.Reference.builtin("circle")
     q0 = np.array([0.05, -0.05, 0.05, 0.0])
     alpha0 = tracker.initial_alpha_for(ref, q0)
@@ -343,12 +387,30 @@ def test_result_csv_round_trip(tmp_path):
 
 
 def test_actuator_limits_saturate_and_are_reported():
+    """A transverse tracker commands nothing beyond its vehicle's limits (by design, not by
+    clipping): the plant's saturation never acts, in a sampled loop and in the continuous
+    one (where the command is the law's own output), though the unbounded law would break
+    the limits on this run."""
     veh = tv.Unicycle(max_speed=0.5, max_turn_rate=2.0)
     tracker = tv.Tracker.for_vehicle(veh, 0.2)
-    res = tv.simulate(tracker, "sideways", [0.3, -0.3, 0.5], 5.0, rate=200.0)
-    assert np.abs(res.controls[:, 0]).max() <= 0.5 and np.abs(res.controls[:, 1]).max() <= 2.0
-    assert np.abs(res.commanded).max() > 2.0
-    assert res.metrics()["saturated_fraction"] > 0
+    for rate in (200.0, None):
+        res = tv.simulate(tracker, "sideways", [0.3, -0.3, 0.5], 5.0, rate=rate)
+        np.testing.assert_array_equal(res.commanded, res.controls)
+        metrics = res.metrics()
+        assert metrics["saturated_fraction"] == 0
+        # the controls' limits; the sampled loop keeps the accelerations' (here the wheels')
+        # too, which the continuous loop cannot see
+        checked = ("max_speed", "max_turn_rate", "max_wheel_speed",
+                   *(("max_wheel_accel",) if rate else ()))
+        assert {name: metrics["limit_violations"][name] for name in checked} == dict.fromkeys(
+            checked, 0)
+        assert np.abs(res.controls[:, 0]).max() <= 0.5 * (1 + 1e-9)
+        assert np.abs(res.controls[:, 1]).max() <= 2.0 * (1 + 1e-9)
+        # not vacuous: the unbounded law, on the same states, asks for more than both limits
+        ff, fb = tracker.split(res.t, res.q, res.alpha, *tv.trackers.reference_arrays(
+            res.reference))
+        unbounded = ff + fb
+        assert np.abs(unbounded[:, 0]).max() > 0.5 and np.abs(unbounded[:, 1]).max() > 2.0
 
 
 @pytest.mark.parametrize(("make", "match"), [
@@ -392,8 +454,11 @@ def test_the_global_unicycle_trackers_accept_any_heading_but_the_local_chart_doe
 
 def test_leaving_the_chart_domain_mid_run_is_an_error_not_a_result():
     # At 5 Hz the local chart's heading error passes pi/2, where tan stays finite and the
-    # law silently runs with the wrong sign; the run must say so.
-    tracker = tv.Tracker.for_vehicle("unicycle", 0.2, chart="local", funnel_rate=None)
+    # law silently runs with the wrong sign; the run must say so. The theory's kinematic
+    # model, the tracker designed for 100 Hz (measured: one designed for 5 Hz, whose angles
+    # move at most 0.4 rad per sample, holds the bound here, and so does the default robot)
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2, chart="local", funnel_rate=None,
+                                     **KINEMATIC)
     with pytest.raises(tv.DomainError, match="local chart's domain"):
         tv.simulate(tracker, "circle", [-1.0, 1.0, 1.3], 20.0, rate=5.0)
 
@@ -410,7 +475,9 @@ def test_durations_respect_the_start_time_and_whole_periods():
 def test_each_robot_of_a_batch_has_its_own_funnel():
     """Robots with different initial errors, run together, move as if run alone (to the
     interpolation of their first tube) and each meets the precision."""
-    tracker = tv.Tracker.for_vehicle("car", 0.3)
+    # batch equals single runs for the theory's kinematic model (see the batch test above),
+    # the tracker designed for the loop's rate
+    tracker = tv.Tracker.for_vehicle("car", 0.3, rate=1000.0, **KINEMATIC)
     q0 = np.array([[0.1, -0.1, 0.1, 0.0], [1.2, 0.8, 0.3, 0.0], [-0.6, 0.2, -0.2, 0.0]])
     batch = tv.simulate(tracker, "circle", q0, 15.0, rate=1000.0)
     assert np.ndim(tracker.tube.schedule[1]) == 1  # one schedule per robot

@@ -13,7 +13,7 @@ import pytest
 
 import transverse as tv
 from transverse.report import default_initial
-from transverse.vehicles import CarTrailers, UnicycleTrailers
+from transverse.vehicles import CarTrailers, Limits, UnicycleTrailers
 
 
 def random_train_configurations(veh, count, rng, spread=0.6):
@@ -82,7 +82,12 @@ def test_jack_knifed_and_inconsistent_starts_are_refused():
             UnicycleTrailers(bad)
 
 
-ONE, TWO, CAR_ONE = UnicycleTrailers([0.6]), UnicycleTrailers([0.6, 0.6]), CarTrailers(0.5, [0.6])
+#: the trains the tracking tests run: the theory's kinematic model, controls unbounded and
+#: instantaneous (the limited case is tested in tests/test_bounded.py)
+KINEMATIC = Limits.unlimited()
+ONE = UnicycleTrailers([0.6], limits=KINEMATIC)
+TWO = UnicycleTrailers([0.6, 0.6], limits=KINEMATIC)
+CAR_ONE = CarTrailers(0.5, [0.6], limits=KINEMATIC)
 TRACKING = [  # (train, reference, precision)
     *((ONE, name, 0.3) for name in ("still", "line", "circle", "sideways")),
     *((TWO, name, 0.3) for name in ("still", "line", "circle")),
@@ -98,8 +103,8 @@ TRACKING = [  # (train, reference, precision)
 @cache
 def train_tracker(veh, precision):
     """One tracker per (train object, precision): the module's trains are shared, so runs of
-    one train reuse its derived chart."""
-    return tv.Tracker.for_vehicle(veh, precision)
+    one train reuse its derived chart. It is designed for the 1 kHz loop the tests run."""
+    return tv.Tracker.for_vehicle(veh, precision, rate=1000.0)
 
 
 @pytest.mark.parametrize(("veh", "ref_name", "precision"), TRACKING,
