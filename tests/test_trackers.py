@@ -105,8 +105,10 @@ def test_the_compiled_chart_path_is_law_17(kind, chart, params):
     m = tracker.vehicle.n_controls
     for q, pose, twist, alpha, size in random_states(tracker, rng, 25):
         with_size(tracker, size)
-        compiled = tracker._split_floats(q, alpha, pose, twist, size)  # the kernel, 1-D
-        assert compiled is not None
+        out = tracker.split_one(tuple(map(float, size)), q, alpha, pose, twist)  # the kernel
+        assert out is not None
+        half = len(out) // 2
+        compiled = np.array(out[:half]), np.array(out[half:])
         arrays = tracker.split(np.zeros(1), q[None], alpha[None], pose[None],
                                twist[None])  # the array path (a batch of one)
         for part, part_arr in zip(compiled, arrays, strict=True):  # ff, then fb
