@@ -470,9 +470,8 @@ def test_demo_refuses_bad_input(tmp_path, args, word):
 
 
 def test_track_a_unicycle_with_a_trailer(tmp_path):
-    """The train's files and its tractor's limits. Not yet so (issue 15's note): that it
-    holds, and its hitch limit (the one-period barrier does not see that braking the
-    tractor within its accelerations takes longer: the hitch reaches 1.45 rad of 1)."""
+    """The train's files and its limits, the hitch's too (its barrier looks as far ahead as
+    the tractor needs to brake). Not yet so (issue 15's note): that it holds."""
     out = run("track", "--vehicle", "unicycle-trailers", "--trailers", "1", "--hitches", "0.6",
               "--reference", "line", "--duration", "6", "--out", str(tmp_path))
     assert out.returncode == 0, out.stderr
@@ -482,5 +481,6 @@ def test_track_a_unicycle_with_a_trailer(tmp_path):
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["vehicle"]["type"] == "unicycle-trailers"
     assert metrics["vehicle"]["hitches"] == [0.6]
-    tractor = {k: v for k, v in metrics["limit_violations"].items() if k != "max_hitch"}
-    assert tractor and not any(tractor.values())
+    assert metrics["status"] in {"held", "not held"}
+    assert "max_hitch" in metrics["limit_violations"]
+    assert not any(metrics["limit_violations"].values())

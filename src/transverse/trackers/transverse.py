@@ -185,12 +185,11 @@ class TransverseTracker(Tracker):
         data = self._limit_data
         rows = list(data["fixed"])
         if data["H"] is not None:
-            h = 1.0 / self.rate
             veh = self.vehicle
             qs = q.tolist()
             # q' at each unit control (q' = B(q) w is linear in w), on floats
             columns = [veh._rhs(qs, unit, comp.FLOAT) for unit in data["units"]]
-            for H, bound in data["H"]:
+            for (H, bound), h in zip(data["H"], self._angle_horizons.tolist(), strict=True):
                 beta = comp.wrap_angle(sparse_dot(H, qs))
                 rows.append((tuple((j, h * sparse_dot(H, col)) for j, col in enumerate(columns)
                                    if sparse_dot(H, col) != 0),
@@ -241,6 +240,17 @@ class TransverseTracker(Tracker):
         return BoundedStep(u[..., :m], u[..., m:], s, ff, fb)
 
     @cached_property
+    def _angle_horizons(self) -> np.ndarray:
+        """T per bounded angle (:meth:`limit_rows`): 1 / rate plus the longest stopping time
+        of the controls that move it (those with a nonzero rate at some configuration)."""
+        veh = self.vehicle
+        stop = veh.limits.stopping_times(veh.control_names)
+        probes = np.random.default_rng(0).uniform(-0.5, 0.5, (8, veh.dim))
+        moves = np.any(np.abs(veh.angle_rates(probes)) > 1e-12, axis=0)  # (r, m)
+        return 1.0 / self.rate + np.max(np.where(moves, stop, 0.0), axis=-1,
+                                        initial=0.0)
+
+    @cached_property
     def _fixed_rows(self) -> Rows:
         """The limits that do not depend on the state: the controls' polytope and the angle
         rates' bound, as rows on u = (controls, angle rates)."""
@@ -260,19 +270,23 @@ class TransverseTracker(Tracker):
         """Every limit at configuration q as rows on u = (controls, angle rates).
 
         The controls' polytope and the angle rates' bound, and the vehicle's bounded angles
-        (steering, hitches) over one control period 1 / rate: |beta + h beta'| <= max,
-        with beta' = H B(q) w (a barrier: an angle nears its bound at most geometrically,
-        never past it). Rows hold at u = 0 wherever the angles are within their bounds.
+        (steering, hitches): |beta + T beta'| <= max with beta' = H B(q) w, a barrier
+        (an angle nears its bound at most geometrically). T is one control period 1 / rate
+        plus the time the controls that move the angle need to stop within their
+        accelerations' limits (:attr:`_angle_horizons`): a steering angle, moved by a rate
+        that can stop at once, has T = 1 / rate; a hitch, moved by a tractor that brakes,
+        looks as far ahead as the braking takes. Rows hold at u = 0 wherever the angles are
+        within their bounds.
         """
         H, bound, names = self.vehicle.angle_limits()
         fixed = self._fixed_rows
         if not len(bound):
             return fixed
         q = np.asarray(q, dtype=float)
-        h = 1.0 / self.rate
         rates = self.vehicle.angle_rates(q)  # (..., r, m)
         k = self.n_angles
-        C = np.concatenate([h * rates, np.zeros((*rates.shape[:-1], k))], axis=-1)
+        C = np.concatenate([self._angle_horizons[:, None] * rates,
+                            np.zeros((*rates.shape[:-1], k))], axis=-1)
         beta = comp.wrap_angle(q @ H.T)
         lo = np.minimum(-bound - beta, 0.0)
         hi = np.maximum(bound - beta, 0.0)

@@ -107,6 +107,19 @@ class Limits:
         return ", ".join(f"{k} {v:g} {LIMIT_UNITS[k]}" for k, v in self.as_dict().items()
                          ) or "no limits"
 
+    def stopping_times(self, control_names: tuple[str, ...]) -> np.ndarray:
+        """Per control, the time its accelerations' limit needs to bring it from its limit
+        to 0 (0 where it has no rate limit or no limit: it can stop at once), (m,)."""
+        top = {"v": self.max_speed or self.max_wheel_speed,
+               "omega": self.max_turn_rate or (self.max_wheel_speed and
+                                               self.max_wheel_speed / (self.wheel_track / 2)),
+               "steer_rate": self.max_steer_rate}
+        rate = {"v": self.max_accel or self.max_wheel_accel,
+                "omega": self.max_turn_accel or (self.max_wheel_accel and
+                                                 self.max_wheel_accel / (self.wheel_track / 2))}
+        return np.array([top[c] / rate[c] if top.get(c) and rate.get(c) else 0.0
+                         for c in control_names])
+
     # --- the polytopes ---------------------------------------------------------------------
     def control_rows(self, control_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
         """(C, b), C of shape (r, m): the controls are within the limits iff |C w| <= b."""
