@@ -20,6 +20,7 @@ import shapely
 from transverse import cli
 from transverse.errors import ParameterError
 from transverse.planning import Map, footprint_radius, plan, timed_reference, verify_motion
+from transverse.planning.timing import STEER_RATE_SHARE, TRANSITION, dubins_path
 from transverse.vehicles import Unicycle, make_vehicle
 
 MAPS = Path(__file__).resolve().parents[1] / "examples" / "maps"
@@ -77,13 +78,30 @@ def test_the_motion_is_collision_free_on_the_raw_map(planned):
 def test_the_motion_is_admissible_and_reaches_the_goal(planned):
     world, result = planned
     run = result.run
-    # 1 kHz rows: the chord midpoint rule leaves O(dt^2) of the true zero
+    # 100 Hz rows (the plan's control rate): a unicycle's chord lies along its mid heading
+    # exactly for held controls; a car's front axle turns at theta'' = v steer_rate /
+    # (L cos^2 steer) within a row, which leaves the chord rule a lateral speed of about
+    # |u theta''| dt^2 / 12, below 5e-4 m/s even at the car's limits (2 m/s, 4 rad/s, 0.6)
     assert lateral_slip(run.vehicle, run.t, run.q) < 1e-3
     end = run.tracked[-1]
     goal = np.asarray(world.suggested["goal"])
     assert np.hypot(*(end[:2] - goal[:2])) <= PRECISION
     m = result.metrics()
-    assert m["goal_reached"] and m["collision_free"]
+    assert m["goal_reached"] and m["collision_free"] and m["held"]
+    # within the vehicle's limits at every sample, by design (no command clipped)
+    assert all(count == 0 for count in m["limit_violations"].values())
+    limits = run.vehicle.limits
+    bound = {"v": limits.max_speed, "omega": limits.max_turn_rate,
+             "steer_rate": limits.max_steer_rate}
+    for name, peak in m["max_abs_controls"].items():
+        assert peak <= bound[name] * (1 + 1e-9)
+    if run.vehicle.kind == "car":
+        # a car cannot carry a turn on the spot: its plan is a Dubins path, driven forward
+        # (backing up only inside the tube, as it settles onto it)
+        assert m["route"] == "dubins"
+        backwards = -np.minimum(run.controls[:-1, 0], 0.0) @ np.diff(run.t)
+        assert backwards <= PRECISION
+        assert np.abs(run.q[:, 3]).max() <= limits.max_steer
     # What the safety argument needs, over the whole run: the tracked point stays within
     # precision + margin of the plan, which kept footprint + precision + margin clear.
     assert m["max_deviation_from_plan"] <= PRECISION + result.margin
@@ -126,6 +144,69 @@ def test_timed_plan_velocity_is_the_derivative_of_its_pose():
     assert st.pose[0] == pytest.approx([0, 0, 1.0])
     assert st.pose[-1] == pytest.approx([6, 4, -0.5])
     assert np.all(path.radii > 0)
+
+
+@pytest.mark.parametrize("kind", ["unicycle", "car"])
+def test_a_timed_plan_keeps_its_share_of_the_vehicles_limits(kind):
+    vehicle = make_vehicle(kind)
+    share = 0.5
+    ref, _ = timed_reference([[0, 0], [3, 0], [3, 2], [6, 4], [6.3, 4.1]], speed=5.0,
+                             accel=5.0, lateral_accel=5.0, corner_radius=1.0,
+                             vehicle=vehicle, share=share)
+    h = 1e-3
+    t = np.arange(0.0, ref.t_end, h)
+    st = ref.at(t)
+    v = np.hypot(st.velocity[:, 0], st.velocity[:, 1])
+    omega = st.velocity[:, 2]
+    lim = vehicle.limits
+    # curvature-continuous turns: the turn rate never jumps (a jump would ask an infinite
+    # wheel acceleration or steering rate); without a jump |d omega| <= peak |omega'| h
+    assert np.abs(np.diff(omega)).max() < 0.05
+    slack = 1 + 1e-6
+    if kind == "unicycle":
+        d = lim.wheel_track / 2
+        wheels = np.stack([v + omega * d, v - omega * d])
+        assert np.abs(wheels).max() <= share * lim.max_wheel_speed * slack
+        assert np.abs(np.diff(wheels, axis=1)).max() / h <= share * lim.max_wheel_accel * 1.01
+        assert np.abs(omega).max() <= share * lim.max_turn_rate * slack
+    else:
+        assert v.max() <= share * lim.max_speed * slack
+        assert np.abs(np.diff(v)).max() / h <= share * lim.max_accel * 1.01
+        moving = v > 1e-6
+        steer = np.arctan(vehicle.wheelbase * omega[moving] / v[moving])
+        rate = np.abs(np.diff(steer)) / np.diff(t[moving])
+        assert rate.max() <= STEER_RATE_SHARE * share * lim.max_steer_rate * 1.01
+
+
+def test_a_dubins_path_joins_its_states_with_continuous_curvature():
+    rng = np.random.default_rng(3)
+    radius = 1.3
+    states = np.array([[0, 0, 0], [6, 2, 1.0], [4, 7, 3.0], [-1, 5, -2.0], [0.5, 0.5, 0.2]])
+    states[1:, :2] += rng.uniform(-0.5, 0.5, (4, 2))
+    path = dubins_path(states, radius, TRANSITION)
+    s = np.linspace(0.0, path.length, 400001)
+    point, heading, kappa = path.evaluate(s)
+    assert point[0] == pytest.approx(states[0, :2]) and point[-1] == pytest.approx(
+        states[-1, :2], abs=1e-9)
+    assert (heading[-1] - states[-1, 2] + np.pi) % (2 * np.pi) - np.pi == pytest.approx(
+        0.0, abs=1e-9)
+    ds = s[1] - s[0]
+    # the tangent is the derivative of the point (the clothoids' quadrature is exact)
+    mid = (heading[1:] + heading[:-1]) / 2
+    chord = np.diff(point, axis=0) / ds
+    assert np.abs(chord - np.stack([np.cos(mid), np.sin(mid)], axis=-1)).max() < 1e-6
+    # continuous curvature, peaking at about 1 / ((1 - transition) radius)
+    assert np.abs(np.diff(kappa)).max() <= np.abs(path.curvature_rates).max() * ds * 1.001
+    assert path.peak_curvature <= 1.0 / ((1 - TRANSITION) * radius) * 1.01
+    # every state is on the path, with its heading
+    for q in states[1:-1]:
+        k = np.argmin(np.hypot(*(point - q[:2]).T))
+        assert np.hypot(*(point[k] - q[:2])) < 0.1 * radius
+    # a small turn between two straights takes more of them (no stop for a kink); the
+    # Dubins words' micro-turns at the path's ends, where it is at rest, cannot
+    kink = dubins_path(np.array([[0, 0, 0], [4, 0.0, 0.02], [8, 0.08, 0.0]]), radius)
+    inner = (kink.starts > 1.0) & (kink.starts < 7.0)
+    assert np.abs(kink.curvature_rates[inner]).max() < 5.0
 
 
 @pytest.mark.parametrize("waypoints, what", [

@@ -32,12 +32,36 @@ from ..trackers import Tracker
 from ..vehicles import Vehicle, make_vehicle
 from .geometric import GeometricPlan, plan_path
 from .maps import Map
-from .timing import RoundedPath, timed_reference
+from .nonholonomic import plan_nonholonomic
+from .timing import (
+    LIMIT_SHARE,
+    TRANSITION,
+    PlanLimits,
+    RoundedPath,
+    dubins_path,
+    round_corners,
+    time_path,
+)
 from .verify import Verification, verify_motion
 
-__all__ = ["PlanResult", "footprint_radius", "plan"]
+__all__ = ["PlanResult", "dubins_radius", "footprint_radius", "plan"]
 
 REVERSAL_SPEED = 1e-3  # m/s: a sign change of v counts as a reversal only beyond this
+
+#: a plan the tracker cannot carry at the precision is slowed by this factor ...
+SLOWER = 0.7
+#: the Dubins route plans among obstacles inflated by this share of its turning radius more
+DUBINS_SLACK = 0.05
+#: the plan is judged after this many seconds (the tube's point settles about the plan)
+PLAN_TRANSIENT = 5.0
+#: look-ahead of the initial angles' choice: seconds, and the perturbation (rad)
+LOOK_AHEAD = 4.0
+LOOK_AHEAD_SPREAD = 0.02
+#: ... at most this many times
+SLOWDOWNS = 4
+#: the Dubins route's turns use these shares of the steering limit (the tube the rest),
+#: the gentlest that finds a path
+STEER_SHARES = (0.5, 0.7)
 
 
 def footprint_radius(vehicle: Vehicle) -> float:
@@ -91,9 +115,9 @@ class PlanResult:
     inflation : float
         Footprint radius + precision + margin: how far the plan keeps from the obstacles.
     geometric : GeometricPlan
-        The point path from the planner.
+        The planner's path: a point's polyline, or the Dubins curves' points.
     path : RoundedPath
-        That path with its corners rounded.
+        The curvature-continuous path the reference follows.
     margin : float
         The extra clearance asked for, metres.
     reference : Reference
@@ -102,7 +126,16 @@ class PlanResult:
         The vehicle's closed-loop motion (the output).
     verification : Verification
     timings : dict
-        Seconds: ``plan``, ``integrate``, ``verify``, ``total``.
+        Seconds: ``plan``, ``feasibility`` (choosing the tube and speed), ``integrate``,
+        ``verify``, ``total``.
+    route : str
+        "point" or "dubins" (see :func:`plan`).
+    speed : float
+        The top speed the plan was timed with (m/s): the one asked, or lower where the
+        tracker could not carry that within the limits.
+    attempts : list of dict
+        Each timing tried, fastest first: its top ``speed`` and the run's
+        ``max_error_after_transient`` and ``max_deviation_from_plan``, or ``failed`` (why).
     """
 
     map: Map
@@ -116,6 +149,9 @@ class PlanResult:
     run: Result
     verification: Verification
     timings: dict = field(default_factory=dict)
+    route: str = "point"
+    speed: float | None = None
+    attempts: list = field(default_factory=list)
 
     @property
     def vehicle(self) -> Vehicle:
@@ -130,8 +166,7 @@ class PlanResult:
         moving = np.abs(v) > REVERSAL_SPEED
         signs = np.sign(v[moving])
         reversals = int(np.count_nonzero(signs[1:] != signs[:-1]))
-        plan_line = shapely.LineString(self.path.polyline())
-        deviation = shapely.distance(shapely.points(tracked[:, :2]), plan_line)
+        error, deviation = _judge(run, shapely.LineString(self.path.polyline()))
         end = tracked[-1]
         heading_err = (end[2] - self.goal[2] + math.pi) % (2 * math.pi) - math.pi
         goal_err = float(np.hypot(*(end[:2] - self.goal[:2])))
@@ -150,7 +185,7 @@ class PlanResult:
             "reversals": reversals,
             "min_clearance": ver.min_clearance,
             "collision_free": ver.collision_free,
-            "max_deviation_from_plan": float(deviation.max()),
+            "max_deviation_from_plan": deviation,
             "max_tracking_error": float(run.errors.position.max()),
             "goal_position_error": goal_err,
             "goal_heading_error": float(abs(heading_err)),
@@ -165,6 +200,12 @@ class PlanResult:
             "vehicle": run.vehicle.describe(),
             "controller": tr.describe(),
             "rate": run.rate,
+            "route": self.route,
+            "plan_speed": self.speed,
+            "max_error_after_transient": error,
+            "transient": PLAN_TRANSIENT,
+            "held": error <= tr.precision,
+            "attempts": list(self.attempts),
         }
 
     def to_csv(self, path) -> None:
@@ -193,9 +234,11 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
          precision: float = 0.2, margin: float = 0.1, planner: str = "rrtstar",
          time_limit: float = 0.3, seed: int | None = 0, speed: float = 1.0,
          accel: float = 1.0, lateral_accel: float = 1.0, corner_radius: float = 1.0,
-         heading="tangent", rate: float | None = 1000.0, hold: float = 3.0,
-         **vehicle_params) -> PlanResult:
-    """Plan for a point, then track the plan: a feasible motion from ``start`` to ``goal``.
+         heading="tangent", rate: float | None = 100.0, hold: float = 3.0,
+         route: str | None = None, transition: float = TRANSITION,
+         share: float = LIMIT_SHARE, **vehicle_params) -> PlanResult:
+    """Plan for a point, then track the plan: a feasible motion from ``start`` to ``goal``,
+    within the vehicle's limits.
 
     Parameters
     ----------
@@ -211,18 +254,38 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
     margin : float
         Extra clearance, metres (>= 0).
     planner, time_limit, seed
-        The geometric planner (see :func:`.geometric.plan_path`).
-    speed, accel, lateral_accel, corner_radius, heading, hold
-        The timing of the plan (see :func:`.timing.timed_reference`).
+        The planner (see :func:`.geometric.plan_path`; the Dubins route uses OMPL's RRT*
+        unless ``planner`` is "rrtconnect").
+    speed, accel, lateral_accel, corner_radius, heading, hold, transition, share
+        The timing of the plan (see :func:`.timing.timed_reference`): ``speed`` is the
+        top speed asked; the plan keeps ``share`` of each of the vehicle's limits
+        (:class:`.timing.PlanLimits`).
     rate : float or None
-        Control rate of the sampled-data loop (Hz); None for the continuous loop.
+        Control rate of the sampled-data loop (Hz; the midpoint hold) and the tracker's
+        design rate; None for the continuous loop (the tracker designed for 100 Hz).
+    route : "point", "dubins" or None
+        "point": OMPL plans for a point and the corners are rounded (the seed's section 6);
+        the reference turns on the spot to the start and goal headings. "dubins": OMPL plans
+        Dubins curves among the same inflated obstacles, of the largest turning radius of
+        :data:`STEER_SHARES` that finds a path (:func:`dubins_radius`): the reference is
+        then one a car can carry within its limits, which a point plan is not (a car cannot
+        carry a turn on the spot at any precision, nor a corner tighter than its steering).
+        Default: "dubins" for a vehicle that steers, "point" otherwise.
+
+    The tracker holds its precision by design only where its vehicle's limits leave room
+    for its tube; the plan is therefore judged by the closed loop it integrates: if the
+    vehicle's position error after PLAN_TRANSIENT s exceeds ``precision``, or its distance
+    from the plan ever exceeds ``precision + margin`` (the clearance the plan kept), the
+    plan is timed again with its top speed and its shares of the limits SLOWER times lower,
+    at most SLOWDOWNS times, and the run that held (or else the one closest to holding:
+    ``metrics()["held"]`` False) is the result. ``attempts`` records each.
 
     Raises
     ------
     ParameterError
         Start or goal outside the map, in collision with the inflated obstacles, or no path.
     DomainError, NonFiniteError
-        The tracker could not follow the plan (the message says so).
+        The tracker could not follow the plan at any speed tried (the message says so).
     """
     tic = time.perf_counter()
     if isinstance(vehicle, str):
@@ -231,8 +294,19 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
         raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
                              f"vehicle object")
     precision = positive(precision, "precision")
+    speed = positive(speed, "speed")
     if not (margin >= 0 and math.isfinite(margin)):
         raise ParameterError(f"margin must be a non-negative length, got {margin!r}")
+    if rate is not None:
+        rate = positive(rate, "rate")
+    steers = "steer" in vehicle.config_names
+    if route is None:
+        route = "dubins" if steers else "point"
+    if route not in ("point", "dubins"):
+        raise ParameterError(f"route must be 'point' or 'dubins', got {route!r}")
+    if route == "dubins" and heading != "tangent":
+        raise ParameterError("a fixed heading needs route='point' (a Dubins path is driven "
+                             "along its tangent)")
     start, goal = _pose(start, "start"), _pose(goal, "goal")
     footprint = footprint_radius(vehicle)
     radius = footprint + precision + margin
@@ -256,24 +330,49 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
             f"{goal[1]:g}) on {world.name}: the free space for the {vehicle.kind} "
             f"(clearance {radius:.3g} m) separates them")
     inflated = world.inflated(radius)
-    geometric = plan_path(inflated.bounds, inflated.union, start[:2], goal[:2],
-                          planner=planner, time_limit=time_limit, seed=seed)
-    reference, path = timed_reference(
-        geometric.path, speed=speed, accel=accel, lateral_accel=lateral_accel,
-        corner_radius=corner_radius, start_heading=start[2], goal_heading=goal[2],
-        heading=heading, hold=hold, free=free, name=f"plan on {world.name}")
+    if route == "point":
+        geometric = plan_path(inflated.bounds, inflated.union, start[:2], goal[:2],
+                              planner=planner, time_limit=time_limit, seed=seed)
+        path = round_corners(geometric.path, corner_radius, free, transition)
+    else:
+        geometric, path = _dubins_plan(world, radius, free, start, goal, vehicle, planner,
+                                       time_limit, seed, transition)
+    timing = {"accel": accel, "lateral_accel": lateral_accel, "start_heading": start[2],
+              "goal_heading": goal[2], "heading": heading, "hold": hold,
+              "name": f"plan on {world.name}"}
     planned = time.perf_counter()
 
-    tracker = Tracker.for_vehicle(vehicle, precision)
     q0 = np.zeros(vehicle.dim)
     q0[:2] = start[:2]
     for i in vehicle.heading_indices:
         q0[i] = start[2]
     q0[:2] += q0[:2] - vehicle.tracked_pose(q0)[:2]  # a train: its last axle at the start
-    try:
-        run = simulate(tracker, reference, q0, rate=rate)
-    except TransverseError as err:
-        raise type(err)(f"tracking the plan failed: {err}") from None
+    plan_line = shapely.LineString(path.polyline())
+    attempts, kept, failure = [], None, None
+    for attempt in range(SLOWDOWNS + 1):
+        # each attempt slower: the top speed and every share of the limits
+        limits = PlanLimits.from_vehicle(vehicle, share * SLOWER**attempt)
+        top = speed * SLOWER**attempt
+        top = top if limits.speed is None else min(top, limits.speed)
+        reference = time_path(path, speed=top, limits=limits, **timing)
+        try:
+            run = _track(vehicle, precision, rate, reference, q0)
+        except TransverseError as err:
+            attempts.append({"speed": top, "failed": str(err)})
+            failure = err
+            continue
+        error, deviation = _judge(run, plan_line)
+        attempts.append({"speed": top, "max_error_after_transient": error,
+                         "max_deviation_from_plan": deviation})
+        if kept is None or error < kept[1]:
+            kept = (reference, error, top, run)
+        if error <= precision and deviation <= precision + margin:
+            break
+    if kept is None:
+        raise type(failure)(f"tracking the plan failed at every speed from "
+                            f"{attempts[0]['speed']:.3g} down to {top:.3g} m/s; at the last: "
+                            f"{failure}") from None
+    reference, _, top, run = kept
     integrated = time.perf_counter()
     verification = verify_motion(vehicle, run.t, run.q, world.union, world.bounds,
                                  controls=None if run.rate is None else run.controls)
@@ -281,7 +380,80 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
     timings = {"plan": planned - tic, "integrate": integrated - planned,
                "verify": done - integrated, "total": done - tic}
     return PlanResult(world, start, goal, radius, float(margin), geometric, path, reference,
-                      run, verification, timings)
+                      run, verification, timings, route=route, speed=top, attempts=attempts)
+
+
+def _track(vehicle, precision, rate, reference, q0) -> Result:
+    """The vehicle's closed loop on the plan, from q0 on it."""
+    tracker = Tracker.for_vehicle(vehicle, precision, rate=rate)
+    # of the angles that tie for the least initial error, those whose transient is quiet:
+    # a look-ahead of the kinematic loop long enough to see an unstable rest of the angles
+    # leave it (from a 2 s one, a unicycle starting a plan rested on the reference's front
+    # side and swung to the back at 6 s, 0.6 m off)
+    alpha0 = tracker.initial_alpha_for(reference, q0, horizon=LOOK_AHEAD,
+                                       spread=LOOK_AHEAD_SPREAD)
+    try:
+        return simulate(tracker, reference, q0, rate=rate, midpoint=rate is not None,
+                        alpha0=alpha0)
+    except TransverseError as err:
+        raise type(err)(f"tracking the plan failed: {err}") from None
+
+
+def _judge(run: Result, plan_line) -> tuple[float, float]:
+    """The run's largest position error after PLAN_TRANSIENT and its largest distance from
+    the plan (the safety argument's figure) over the whole run."""
+    after = run.t >= run.t[0] + PLAN_TRANSIENT
+    error = float(run.errors.position[after].max(initial=0.0))
+    deviation = float(shapely.distance(shapely.points(run.tracked[:, :2]), plan_line).max())
+    return error, deviation
+
+
+def dubins_radius(vehicle: Vehicle, transition: float = TRANSITION,
+                  steer_share: float = STEER_SHARES[-1]) -> float:
+    """The Dubins route's turning radius for a vehicle that steers: its turns then peak at
+    the curvature tan(steer_share max_steer) / L (:func:`.timing.dubins_path`: about
+    1 / ((1 - transition) radius)), which leaves the tracker's tube the rest of the
+    steering range (an unlimited car: pi/4 as the limit)."""
+    steer = vehicle.limits.max_steer
+    steer = math.pi / 4 if steer is None else steer
+    return vehicle.wheelbase / math.tan(steer_share * steer) / (1.0 - transition)
+
+
+def _dubins_plan(world: Map, radius: float, free, start, goal, vehicle, planner, time_limit,
+                 seed, transition):
+    """The Dubins route: OMPL's Dubins curves for the tracked point among the obstacles
+    inflated by ``radius``, made curvature-continuous and checked again against that free
+    space. The gentlest turns first (STEER_SHARES): a car's tracker holds the precision on
+    turns at half its steering limit at 1 m/s, on turns at 0.7 of it only at about half that
+    speed (measured on the example maps). Each is planned with DUBINS_SLACK x its radius of
+    extra clearance first (the turns' transitions bend the curve off the arcs towards their
+    corners, by up to ~5 % of the radius for a quarter turn), then without."""
+    name = "rrtconnect" if planner == "rrtconnect" else "rrtstar"
+    failure = None
+    for share in STEER_SHARES:
+        R = dubins_radius(vehicle, transition, share)
+        for slack in (DUBINS_SLACK * R, 0.0):
+            inflated = world.inflated(radius + slack)
+            try:
+                found = plan_nonholonomic(inflated.bounds, inflated.union, start, goal,
+                                          kind="dubins", turning_radius=R, planner=name,
+                                          time_limit=time_limit, seed=seed)
+            except ParameterError as err:
+                failure = err
+                continue
+            path = dubins_path(found.waypoints, R, transition, free)
+            if free.covers(shapely.LineString(path.polyline(0.01))):
+                geometric = GeometricPlan(path=found.poses[:, :2], length=found.length,
+                                          planning_time=found.planning_time,
+                                          simplify_time=found.simplify_time,
+                                          planner=f"dubins {found.planner}", solved=True,
+                                          exact=True, raw_path=found.waypoints[:, :2])
+                return geometric, path
+            failure = ParameterError(
+                f"the Dubins path (turning radius {R:.3g} m) with its curvature "
+                f"transitions leaves the free space of {world.name} inflated by "
+                f"{radius:.3g} m; try another seed or a smaller margin")
+    raise failure
 
 
 def _pose(value, name: str) -> np.ndarray:
