@@ -11,6 +11,7 @@ import pytest
 
 import transverse as tv
 from transverse import physics
+from transverse.vehicles import Limits
 
 matplotlib.use("Agg")
 
@@ -29,9 +30,10 @@ UNICYCLE_MULTIPLE = 1.25
 # and its angles start at the stable state of the reference's motion): measured 0.50 x on
 # still (the start's own error), 0.90 x on circle, 0.95 x on stop-and-go, as kinematically
 # (0.50 / 0.88 / 0.91). Before, at 100 Hz it left its chart on the circle; a circle with
-# 1 cm of noise or 50 ms of control delay failed even at 1 kHz. Sideways is refused: the
-# kinematic tracker asks for ~5 m/s and ~70 rad/s of steering rate against the model's
-# 2 m/s and 8 rad/s.
+# 1 cm of noise or 50 ms of control delay failed even at 1 kHz. Sideways is refused: no
+# tube carries it within the model's limits (1.98 m/s, 8 rad/s, 0.75 rad); the kinematic
+# loop, kept within them, is 2.8 m off after its transient (before the limits it asked for
+# ~5 m/s and ~70 rad/s of steering rate).
 CAR_MULTIPLE, CAR_RATE = 1.1, 100.0
 
 
@@ -76,19 +78,25 @@ def test_car_holds_the_circle_with_noise_or_a_long_control_delay(settings):
 
 def test_car_starts_from_the_angles_whose_transient_fits_its_servo():
     """On the reference, two angle pairs tie for the least initial error; from one the
-    kinematic loop asks for ~10x the steering rate it needs from the other. The chosen one
-    stays within the 8 rad/s servo."""
+    kinematic loop asked ~10x the steering rate it needs from the other (> 30 rad/s before
+    the limits). Kept within the 8 rad/s servo by design, from that one it now runs at the
+    servo's limit and loses the reference (measured: 1.48 m off within 4 s); from the chosen
+    one it asks about half the servo's rate (4.1 rad/s) and stays within the precision."""
     tracker = car()
     ref = tv.Reference.builtin("circle")
     q0 = np.zeros(4)
     chosen = tracker.initial_alpha_for(ref, q0)
+    servo = tracker.vehicle.limits.max_steer_rate  # 8 rad/s, from car.xml
 
-    def peak_steer_rate(alpha0):
+    def run(alpha0):
         res = tv.simulate(tracker, ref, q0, 4.0, rate=100.0, midpoint=True, alpha0=alpha0)
-        return np.abs(res.commanded[:, 1]).max()
+        return np.abs(res.commanded[:, 1]).max(), res.errors.position.max()
 
-    assert peak_steer_rate(chosen) < 8.0
-    assert peak_steer_rate([3 * np.pi / 2, np.pi / 2]) > 30.0
+    rate, error = run(chosen)
+    assert rate < 0.6 * servo and error <= tracker.precision
+    rate, error = run([3 * np.pi / 2, np.pi / 2])
+    assert servo * (1 - 1e-9) <= rate <= servo * (1 + 1e-12)  # at the limit, never beyond
+    assert error > 3 * tracker.precision
 
 
 def test_car_sideways_is_refused_with_what_it_would_need():
@@ -140,9 +148,21 @@ def test_a_delay_between_control_samples_arrives_on_its_physics_step():
 
 
 def test_motor_limits_saturate_in_the_simulator():
-    ref = tv.Reference.builtin("line", speed=1.9)  # below top speed, the tracker asks more
-    res = physics.run(unicycle(), ref, duration=3.0)
+    # A line at 97 % of top speed from a standing start. The tracker built on the model's
+    # limits commands up to the top speed and never beyond it (by design), and cannot hold
+    # 0.2 m within 3 s at it, which the kinematic check sees and refuses ...
+    ref = tv.Reference.builtin("line", speed=1.9)
+    with pytest.raises(tv.ParameterError, match=r"beyond what diffdrive\.xml can do .* its "
+                                                r"error reaches"):
+        physics.run(unicycle(), ref, duration=3.0)
+    res = physics.run(unicycle(), ref, duration=3.0, check_demand=False)
     top = res.physics["model"]["top_speed"]
+    assert top * (1 - 1e-9) <= np.max(res.commanded[:, 0]) <= top * (1 + 1e-12)
+    assert all(count == 0 for count in res.metrics()["limit_violations"].values())
+    # ... while one built for an unlimited unicycle asks more, and the simulator's actuators
+    # clamp it to their range
+    free = tv.Tracker.for_vehicle(tv.Unicycle(limits=Limits.unlimited()), 0.2)
+    res = physics.run(free, ref, duration=3.0, check_limits=False, check_demand=False)
     assert np.max(res.commanded[:, 0]) > top
     assert np.max(res.controls[:, 0]) <= top + 1e-12
     assert res.metrics()["saturated_fraction"] > 0.5
@@ -152,7 +172,11 @@ def test_slip_is_small_on_a_good_floor_and_large_on_a_slippery_one():
     grip = physics.run(unicycle(), "circle", duration=2.0)
     ice = physics.run(unicycle(), "circle", duration=2.0, friction=0.25)
     assert np.abs(grip.slip).max() < 0.02 and np.abs(grip.lateral_slip).max() < 0.01
-    assert np.abs(ice.slip).max() > 0.2  # the wheels spin up at the start
+    # At the start the tracker ramps the rims up at its wheel-acceleration limit, 4 m/s^2,
+    # of which the icy floor passes at most mu g = 0.225 x 9.81 = 2.2 m/s^2: the rims
+    # outrun the body by ~1.8 m/s^2 over the ~0.1 s ramp, ~0.16 m/s (measured 0.14; before
+    # the limits the first command was a step and the rims spun up past 0.2 m/s).
+    assert np.abs(ice.slip).max() > 0.1
     assert ice.metrics()["max_abs_slip"] > 10 * grip.metrics()["max_abs_slip"]
 
 

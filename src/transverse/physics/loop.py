@@ -10,8 +10,11 @@ arrivals are events on the grid of physics steps; the loop steps from one event 
 
 Before the physics, the tracker's own kinematic loop runs on the reference (its vehicle
 model, no physics): if after its transient it asks for more than the model's actuators
-give (:data:`DEMAND_MARGIN` times), the reference is refused with the figures, rather than
-run into saturation. The controller's initial angles are chosen by
+give (:data:`DEMAND_MARGIN` times: a classical tracker, whose commands are clipped), or,
+within its vehicle's limits (a transverse tracker's commands never leave them), it does not
+hold its bound, the reference is refused with the figures, rather than run into saturation
+or a drift the physics cannot undo (a car asked to slide sideways: within car.xml's limits
+no tube can carry it). The controller's initial angles are chosen by
 :meth:`Tracker.initial_alpha_for` on the first measurement.
 
 The tracker's vehicle must carry the robot's limits, read from the MJCF's actuators
@@ -125,9 +128,9 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
     ParameterError
         Bad settings, a model whose dimensions differ from the tracker's vehicle, a
         tracker's vehicle with looser limits than the model's, a reference faster than the
-        model's motors can go, or one for which the tracker, on
-        its kinematic model, asks for more than the actuators give after its transient (a
-        car asked to move sideways within a tight tube).
+        model's motors can go, or one for which the tracker, on its kinematic model, asks
+        for more than the actuators give after its transient or does not hold its bound
+        within its limits (a car asked to move sideways).
     DomainError
         A chart tracker's measured configuration left its chart (heading error pi/2).
     NonFiniteError
@@ -310,15 +313,21 @@ def _kinematic_check(tracker, reference, robot, q0, start, duration, rate) -> di
         raise ParameterError(f"reference {name!r} is out of the {tracker.name} tracker's reach "
                              f"even on its kinematic model ({exc}); the robot cannot follow "
                              f"it") from None
-    settled = kin.t[0] + kin.metrics()["transient_time"]
+    metrics = kin.metrics()
+    settled = kin.t[0] + metrics["transient_time"]
     after = kin.t >= settled
     peaks = {k: float(np.max(v)) for k, v in robot.demand(kin.q[after],
                                                           kin.commanded[after]).items()}
+    beyond = f"reference {name!r} is beyond what {robot.path.name} can do for the " \
+             f"{tracker.name} tracker at precision {tracker.precision:g} m: on its kinematic " \
+             f"model, after its transient (t >= {settled:.3g} s), "
     if max(peaks.values()) > DEMAND_MARGIN:
+        raise ParameterError(f"{beyond}it asks for {robot.demand_text(peaks)}; a larger "
+                             f"precision or a slower reference asks less")
+    if not metrics["holds"]:
         raise ParameterError(
-            f"reference {name!r} is beyond what {robot.path.name} can do for the "
-            f"{tracker.name} tracker at precision {tracker.precision:g} m: on its kinematic "
-            f"model, after its transient (t >= {settled:.3g} s), it asks for "
+            f"{beyond}within its limits its error reaches {metrics['max_position_error']:.3g} "
+            f"m against its bound {metrics['max_bound_after_transient']:.3g} m, asking for "
             f"{robot.demand_text(peaks)}; a larger precision or a slower reference asks less")
     return peaks
 
