@@ -148,14 +148,10 @@ def test_a_delay_between_control_samples_arrives_on_its_physics_step():
 
 
 def test_motor_limits_saturate_in_the_simulator():
-    # A line at 97 % of top speed from a standing start. The tracker built on the model's
-    # limits commands up to the top speed and never beyond it (by design), and cannot hold
-    # 0.2 m within 3 s at it, which the kinematic check sees and refuses ...
+    # A line at 97 % of top speed from a standing start: the tracker built on the model's
+    # limits commands up to the top speed and never beyond it (by design) ...
     ref = tv.Reference.builtin("line", speed=1.9)
-    with pytest.raises(tv.ParameterError, match=r"beyond what diffdrive\.xml can do .* its "
-                                                r"error reaches"):
-        physics.run(unicycle(), ref, duration=3.0)
-    res = physics.run(unicycle(), ref, duration=3.0, check_demand=False)
+    res = physics.run(unicycle(), ref, duration=3.0)
     top = res.physics["model"]["top_speed"]
     assert top * (1 - 1e-9) <= np.max(res.commanded[:, 0]) <= top * (1 + 1e-12)
     assert all(count == 0 for count in res.metrics()["limit_violations"].values())

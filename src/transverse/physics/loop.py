@@ -12,10 +12,11 @@ Before the physics, the tracker's own kinematic loop runs on the reference (its 
 model, no physics): if after its transient it asks for more than the model's actuators
 give (:data:`DEMAND_MARGIN` times: a classical tracker, whose commands are clipped), or,
 within its vehicle's limits (a transverse tracker's commands never leave them), it does not
-hold its bound, the reference is refused with the figures, rather than run into saturation
-or a drift the physics cannot undo (a car asked to slide sideways: within car.xml's limits
-no tube can carry it). The controller's initial angles are chosen by
-:meth:`Tracker.initial_alpha_for` on the first measurement.
+hold its bound and is not converging to it (ends beyond DEMAND_MARGIN x its bound, no
+closer than after its transient), the reference is refused with the figures, rather than
+run into saturation or a drift the physics cannot undo (a car asked to slide sideways:
+within car.xml's limits no tube can carry it). The controller's initial angles are chosen
+by :meth:`Tracker.initial_alpha_for` on the first measurement.
 
 The tracker's vehicle must carry the robot's limits, read from the MJCF's actuators
 (:attr:`Robot.limits`; build it with :func:`~transverse.physics.vehicle_for`): a tracker
@@ -324,7 +325,12 @@ def _kinematic_check(tracker, reference, robot, q0, start, duration, rate) -> di
     if max(peaks.values()) > DEMAND_MARGIN:
         raise ParameterError(f"{beyond}it asks for {robot.demand_text(peaks)}; a larger "
                              f"precision or a slower reference asks less")
-    if not metrics["holds"]:
+    # not held and not converging: beyond DEMAND_MARGIN x its bound at the end, and no
+    # closer than where the transient ended (a short run from afar is still converging)
+    error = np.asarray(kin.errors.position).reshape(len(kin.t), -1).max(axis=1)[after]
+    bound = np.asarray(tracker.bound(kin.t[after]), dtype=float)
+    if (not metrics["holds"] and error[-1] > DEMAND_MARGIN * bound[-1]
+            and error[-1] >= error[0]):
         raise ParameterError(
             f"{beyond}within its limits its error reaches {metrics['max_position_error']:.3g} "
             f"m against its bound {metrics['max_bound_after_transient']:.3g} m, asking for "
