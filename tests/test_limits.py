@@ -231,11 +231,20 @@ def test_the_limits_follow_the_mjcf_not_a_copy_of_it(tmp_path):
 # --- what a run's metrics check ---------------------------------------------------------------
 
 
+class UnlimitedKanayama(KanayamaTracker):
+    """Kanayama's law sending its commands as they are: a user's own law that knows no
+    limits (every tracker of this library sends only commands within them: a transverse one
+    by design, a classical one clipped by :meth:`Tracker.deliverable`)."""
+
+    def deliverable(self, w, period):
+        return w
+
+
 def test_limit_violations_count_the_commands_beyond_the_limits_and_fail_the_run():
-    # Kanayama's law knows no limits: on a 0.5 m/s line with a 0.3 m/s robot it commands
-    # beyond them, and the plant clips.
+    # On a 0.5 m/s line with a 0.3 m/s robot the law commands beyond the limits, and the
+    # plant clips.
     vehicle = tv.Unicycle(limits=Limits(max_speed=0.3, max_accel=0.5))
-    res = tv.simulate(KanayamaTracker(vehicle), "line", [-0.4, 0.3, 0.4], 4.0, rate=50.0)
+    res = tv.simulate(UnlimitedKanayama(vehicle), "line", [-0.4, 0.3, 0.4], 4.0, rate=50.0)
     m = res.metrics()
     v = res.commanded[:, 0]
     assert m["limit_violations"]["max_speed"] == np.count_nonzero(np.abs(v) > 0.3 * (1 + 1e-9))
@@ -248,6 +257,10 @@ def test_limit_violations_count_the_commands_beyond_the_limits_and_fail_the_run(
     assert m["max_abs_v"] <= 0.3 + 1e-12  # what the plant delivered
     assert m["status"] == "failed" and m["status_reason"].startswith("max_speed 0.3 m/s")
     assert m["limits"] == {"max_speed": 0.3, "max_accel": 0.5}
+    # the library's own classical tracker sends only what the limits allow: nothing to count
+    kept = tv.simulate(KanayamaTracker(vehicle), "line", [-0.4, 0.3, 0.4], 4.0, rate=50.0)
+    assert all(count == 0 for count in kept.metrics()["limit_violations"].values())
+    assert np.abs(kept.commanded[:, 0]).max() <= 0.3 * (1 + 1e-9)
 
 
 def test_status_is_held_or_not_held_by_the_bound():
