@@ -429,30 +429,37 @@ def _dubins_plan(world: Map, radius: float, free, start, goal, vehicle, planner,
     extra clearance first (the turns' transitions bend the curve off the arcs towards their
     corners, by up to ~5 % of the radius for a quarter turn), then without."""
     name = "rrtconnect" if planner == "rrtconnect" else "rrtstar"
-    failure = None
-    for share in STEER_SHARES:
+    tries = [(share, slacked, time_limit) for share in STEER_SHARES
+             for slacked in (True, False)]
+    # where no radius found a path in time (a tight map on a busy machine: the budget is
+    # wall-clock time), the tightest again with twice and four times the time
+    tries += [(STEER_SHARES[-1], False, time_limit * 2**k) for k in (1, 2)]
+    failure, found_one = None, False
+    for share, slacked, budget in tries:
+        if budget > time_limit and found_one:
+            break  # a path was found but left the free space: more time will not help
         R = dubins_radius(vehicle, transition, share)
-        for slack in (DUBINS_SLACK * R, 0.0):
-            inflated = world.inflated(radius + slack)
-            try:
-                found = plan_nonholonomic(inflated.bounds, inflated.union, start, goal,
-                                          kind="dubins", turning_radius=R, planner=name,
-                                          time_limit=time_limit, seed=seed)
-            except ParameterError as err:
-                failure = err
-                continue
-            path = dubins_path(found.waypoints, R, transition, free)
-            if free.covers(shapely.LineString(path.polyline(0.01))):
-                geometric = GeometricPlan(path=found.poses[:, :2], length=found.length,
-                                          planning_time=found.planning_time,
-                                          simplify_time=found.simplify_time,
-                                          planner=f"dubins {found.planner}", solved=True,
-                                          exact=True, raw_path=found.waypoints[:, :2])
-                return geometric, path
-            failure = ParameterError(
-                f"the Dubins path (turning radius {R:.3g} m) with its curvature "
-                f"transitions leaves the free space of {world.name} inflated by "
-                f"{radius:.3g} m; try another seed or a smaller margin")
+        inflated = world.inflated(radius + (DUBINS_SLACK * R if slacked else 0.0))
+        try:
+            found = plan_nonholonomic(inflated.bounds, inflated.union, start, goal,
+                                      kind="dubins", turning_radius=R, planner=name,
+                                      time_limit=budget, seed=seed)
+        except ParameterError as err:
+            failure = err
+            continue
+        found_one = True
+        path = dubins_path(found.waypoints, R, transition, free)
+        if free.covers(shapely.LineString(path.polyline(0.01))):
+            geometric = GeometricPlan(path=found.poses[:, :2], length=found.length,
+                                      planning_time=found.planning_time,
+                                      simplify_time=found.simplify_time,
+                                      planner=f"dubins {found.planner}", solved=True,
+                                      exact=True, raw_path=found.waypoints[:, :2])
+            return geometric, path
+        failure = ParameterError(
+            f"the Dubins path (turning radius {R:.3g} m) with its curvature transitions "
+            f"leaves the free space of {world.name} inflated by {radius:.3g} m; try another "
+            f"seed or a smaller margin")
     raise failure
 
 
