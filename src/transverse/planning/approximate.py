@@ -460,6 +460,12 @@ def _dubins_plan(world: Map, radius: float, free, start, goal, vehicle, planner,
             f"the Dubins path (turning radius {R:.3g} m) with its curvature transitions "
             f"leaves the free space of {world.name} inflated by {radius:.3g} m; try another "
             f"seed or a smaller margin")
+    if not found_one:
+        raise ParameterError(
+            f"{failure}: the {vehicle.kind}'s plan drives forward along Dubins curves of "
+            f"radius {dubins_radius(vehicle, transition, STEER_SHARES[-1]):.3g} m or more "
+            f"(turns it can carry within its limits); a goal reachable only by reversing "
+            f"is beyond this planner") from None
     raise failure
 
 
