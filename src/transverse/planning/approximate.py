@@ -1,15 +1,20 @@
-"""Section 6 of the seed: a holonomic plan made feasible by one closed-loop integration.
+"""Section 6 of the seed: a holonomic plan made feasible by one closed-loop integration,
+within the vehicle's limits.
 
 1. Inflate the map's obstacles by the vehicle's footprint radius (about the tracked point),
    plus the precision (the tube the tracker guarantees), plus a margin.
-2. Plan a path for a point among the inflated obstacles (OMPL), round its corners inside the
-   inflated free space and time it (:mod:`.timing`): a reference that no nonholonomic
-   vehicle could follow exactly, and need not.
+2. Plan a path among the inflated obstacles (OMPL) and make it curvature-continuous inside
+   their free space: for a point, with its corners rounded (the seed's section 6; the
+   reference turns on the spot at the ends); for a vehicle that steers, along Dubins curves
+   of a radius its steering can follow with room for the tube (a car cannot carry a turn on
+   the spot, or a corner tighter than its steering, at any precision within its limits).
+   Time it within a share of the vehicle's limits (:mod:`.timing`).
 3. Simulate the vehicle, in the world frame with its own kinematics, tracking that reference
-   with the transverse tracker of the chosen precision. The vehicle's integrated motion is
-   the output: admissible by construction, within the precision of the plan after the
-   transient, and, since the plan kept footprint + precision + margin away from every
-   obstacle, collision-free.
+   with the transverse tracker of the chosen precision at the control rate. The vehicle's
+   integrated motion is the output: admissible by construction, within its limits by the
+   tracker's design, and, where the run holds the precision (it is timed slower until it
+   does), within the precision of the plan, which kept footprint + precision + margin away
+   from every obstacle: collision-free.
 4. Check it independently (:mod:`.verify`): the real footprint against the raw obstacles, and
    the no-slip constraints recomputed from the recorded motion.
 """
