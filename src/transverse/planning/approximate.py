@@ -5,9 +5,10 @@ within the vehicle's limits.
    plus the precision (the tube the tracker guarantees), plus a margin.
 2. Plan a path among the inflated obstacles (OMPL) and make it curvature-continuous inside
    their free space: for a point, with its corners rounded (the seed's section 6; the
-   reference turns on the spot at the ends); for a vehicle that steers, along Dubins curves
-   of a radius its steering can follow with room for the tube (a car cannot carry a turn on
-   the spot, or a corner tighter than its steering, at any precision within its limits).
+   reference turns on the spot at the ends); for a car or a train, along Dubins curves of a
+   radius its steering and hitches can follow with room for the tube (neither can carry a
+   turn on the spot, or a corner tighter than those angles allow, at any precision within
+   its limits).
    Time it within a share of the vehicle's limits (:mod:`.timing`).
 3. Simulate the vehicle, in the world frame with its own kinematics, tracking that reference
    with the transverse tracker of the chosen precision at the control rate. The vehicle's
@@ -274,8 +275,9 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
         Dubins curves among the same inflated obstacles, of the largest turning radius of
         :data:`STEER_SHARES` that finds a path (:func:`dubins_radius`): the reference is
         then one a car can carry within its limits, which a point plan is not (a car cannot
-        carry a turn on the spot at any precision, nor a corner tighter than its steering).
-        Default: "dubins" for a vehicle that steers, "point" otherwise.
+        carry a turn on the spot at any precision, nor a corner tighter than its steering;
+        nor can a train's last trailer, nor one tighter than its hitches allow). Default:
+        "point" for a unicycle, "dubins" for the others.
 
     The tracker holds its precision by design only where its vehicle's limits leave room
     for its tube; the plan is therefore judged by the closed loop it integrates: if the
@@ -304,9 +306,8 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
         raise ParameterError(f"margin must be a non-negative length, got {margin!r}")
     if rate is not None:
         rate = positive(rate, "rate")
-    steers = "steer" in vehicle.config_names
     if route is None:
-        route = "dubins" if steers else "point"
+        route = "point" if vehicle.kind == "unicycle" else "dubins"
     if route not in ("point", "dubins"):
         raise ParameterError(f"route must be 'point' or 'dubins', got {route!r}")
     if route == "dubins" and heading != "tangent":
@@ -415,13 +416,33 @@ def _judge(run: Result, plan_line) -> tuple[float, float]:
 
 def dubins_radius(vehicle: Vehicle, transition: float = TRANSITION,
                   steer_share: float = STEER_SHARES[-1]) -> float:
-    """The Dubins route's turning radius for a vehicle that steers: its turns then peak at
-    the curvature tan(steer_share max_steer) / L (:func:`.timing.dubins_path`: about
-    1 / ((1 - transition) radius)), which leaves the tracker's tube the rest of the
-    steering range (an unlimited car: pi/4 as the limit)."""
-    steer = vehicle.limits.max_steer
-    steer = math.pi / 4 if steer is None else steer
-    return vehicle.wheelbase / math.tan(steer_share * steer) / (1.0 - transition)
+    """The Dubins route's turning radius for the tracked point: its turns then peak at the
+    curvature of a steady turn that keeps every bounded angle within ``steer_share`` of its
+    limit (:func:`.timing.dubins_path`: the peak is about 1 / ((1 - transition) radius)),
+    which leaves the tracker's tube the rest.
+
+    A car's steering angle (pi/4 if unlimited) asks of its rear axle a radius of at least
+    L / tan(steer_share max_steer). On a steady turn a train's axles lie on circles, R_i^2 =
+    R_{i-1}^2 - d_i^2 from the tractor's R_0, with hitch angles tan beta_i = d_i / R_i, so
+    each hitch (max_hitch, pi/4 if unlimited) asks R_i >= d_i / tan(steer_share max_hitch);
+    the tracked point is the last axle.
+    """
+    hitches = list(getattr(vehicle, "hitches", ()))
+    lim = vehicle.limits
+    need = 0.0  # the tracked point's radius, squared
+    if "steer" in vehicle.config_names:
+        steer = math.pi / 4 if lim.max_steer is None else lim.max_steer
+        need = max(need, (vehicle.wheelbase / math.tan(steer_share * steer)) ** 2
+                   - sum(d * d for d in hitches))
+    if hitches:
+        hitch = math.pi / 4 if lim.max_hitch is None else lim.max_hitch
+        for i, d in enumerate(hitches):
+            need = max(need, (d / math.tan(steer_share * hitch)) ** 2
+                       - sum(e * e for e in hitches[i + 1:]))
+    if need <= 0:
+        raise ParameterError(f"a {vehicle.kind} has no turning radius to plan Dubins curves "
+                             f"with: use route='point'")
+    return math.sqrt(need) / (1.0 - transition)
 
 
 def _dubins_plan(world: Map, radius: float, free, start, goal, vehicle, planner, time_limit,
