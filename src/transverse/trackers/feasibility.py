@@ -147,7 +147,8 @@ def feasibility(tracker, reference, *, duration: float | None = None, t0: float 
     # follows closely
     h = 1.0 / min(tracker.rate, STEP_RATE)
     steps = max(1, int(np.ceil(duration / h)))
-    t = start + h * np.arange(steps + 1)
+    # whole steps, the last on the run's end (never past a finite reference's)
+    t = np.minimum(start + h * np.arange(steps + 1), start + float(duration))
     ref = reference.at(t)
     _, xi = reference_arrays(ref)
     _check_reference(veh, t, ref, xi)
