@@ -226,18 +226,10 @@ def test_the_one_robot_float_path_is_the_array_path():
 
 
 def _cli(*args) -> tuple[int, str]:
-    import contextlib
-    import io
+    from test_cli import run
 
-    from transverse import cli
-
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        try:
-            status = cli.main([str(a) for a in args])
-        except SystemExit as stop:
-            status = stop.code
-    return status, err.getvalue()
+    out = run(*args)
+    return out.returncode, out.stderr
 
 
 @pytest.mark.parametrize(("args", "message"), [

@@ -4,14 +4,11 @@ and the command line's limit flags and their refusals."""
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import dataclasses
-import io
 import json
 import math
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +16,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from test_cli import run as run_cli
 
 import transverse as tv
-from transverse import cli, physics
+from transverse import physics
 from transverse.baselines import KanayamaTracker
 from transverse.report import write_run
 from transverse.simulate import limit_checks
@@ -320,16 +318,10 @@ def test_metrics_json_is_strict_json(tmp_path):
 
 
 def run(*args) -> tuple[int, str, str, list[str]]:
-    """``transverse ARGS`` in this process: (status, stdout, stderr, warnings)."""
-    out, err = io.StringIO(), io.StringIO()
-    with (warnings.catch_warnings(record=True) as caught, contextlib.redirect_stdout(out),
-          contextlib.redirect_stderr(err)):
-        warnings.simplefilter("always")
-        try:
-            status = cli.main([str(a) for a in args])
-        except SystemExit as stop:
-            status = 0 if stop.code is None else stop.code
-    return status, out.getvalue(), err.getvalue(), [str(w.message) for w in caught]
+    """``transverse ARGS`` in this process (``test_cli.run``): (status, stdout, stderr,
+    warnings)."""
+    out = run_cli(*args)
+    return out.returncode, out.stdout, out.stderr, out.warnings
 
 
 UNI = ["track", "--vehicle", "unicycle", "--reference", "circle", "--duration", 1,
