@@ -199,14 +199,13 @@ class TransverseTracker(Tracker):
         prev, period, _ = previous
         prev = prev.tolist()
         accel, slow = [], 1.0
-        for c, c_u, b in zip(data["Ca"].tolist(), data["Ca_u"].tolist(), data["ba"].tolist(),
-                             strict=True):
-            change = sum(a * w for a, w in zip(c, prev, strict=True))
-            accel.append((sparse(c_u), change - b * period, change + b * period, False))
+        for terms, b in data["accel"]:
+            change = sparse_dot(terms, prev)
+            accel.append((terms, change - b * period, change + b * period, False))
             if change:
                 slow = min(slow, b * period / abs(change))
         start = [(1.0 - slow) * w if lim else 0.0
-                 for w, lim in zip(prev, data["limited"].tolist(), strict=True)]
+                 for w, lim in zip(prev, data["limited_list"], strict=True)]
         return rows, accel, start + [0.0] * self.n_angles
 
     @cached_property
@@ -222,6 +221,12 @@ class TransverseTracker(Tracker):
                 "Ca": Ca, "ba": ba if len(ba) else None,
                 "Ca_u": np.concatenate([Ca, np.zeros((len(ba), k))], axis=-1),
                 "limited": np.any(Ca != 0, axis=0) if len(ba) else np.zeros(m, dtype=bool),
+                # the accelerations' rows on u as sparse terms (a row's terms on w are its
+                # terms on u: the angle rates' columns are zero)
+                "accel": [(sparse(c), b) for c, b in zip(Ca.tolist(), ba.tolist(),
+                                                         strict=True)],
+                "limited_list": (np.any(Ca != 0, axis=0) if len(ba)
+                                 else np.zeros(m, dtype=bool)).tolist(),
                 "H": [(sparse(row), b) for row, b in zip(H.tolist(), bound.tolist(),
                                                          strict=True)] if len(bound) else None,
                 "units": [tuple(row) for row in np.eye(m).tolist()]}
