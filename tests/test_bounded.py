@@ -193,7 +193,12 @@ def test_step_never_returns_a_command_beyond_the_limits():
 def test_the_one_robot_float_path_is_the_array_path():
     """sample_controls_floats against sample_controls, with and without accelerations'
     rows, on random rows (sparse and dense) and random laws."""
-    from transverse.trackers.bounded import sample_controls, sample_controls_floats, sparse
+    from transverse.trackers.bounded import (
+        ANGLE_ROW,
+        sample_controls,
+        sample_controls_floats,
+        sparse,
+    )
 
     k = 4
     for _ in range(300):
@@ -201,9 +206,11 @@ def test_the_one_robot_float_path_is_the_array_path():
         C = RNG.normal(size=(r, k)) * (RNG.random((r, k)) < 0.6)
         hi = RNG.uniform(0.2, 2.0, r)
         lo = -RNG.uniform(0.2, 2.0, r)
-        rows = Rows(C, lo, hi, ())
+        # some single-term rows bound an angle (stopped at, not shrunk for, in the fallback)
+        angle = [bool(np.count_nonzero(c) == 1 and RNG.random() < 0.5) for c in C]
+        rows = Rows(C, lo, hi, tuple(ANGLE_ROW + "row" if a else "row" for a in angle))
         ff, fb = RNG.normal(size=k), RNG.normal(size=k) * 3
-        as_floats = [(sparse(c), a, b, False) for c, a, b in zip(C, lo, hi, strict=True)]
+        as_floats = [(sparse(c), a, b, g) for c, a, b, g in zip(C, lo, hi, angle, strict=True)]
         u, s = sample_controls(ff, fb, rows)
         uf, sf = sample_controls_floats(ff.tolist(), fb.tolist(), as_floats)
         np.testing.assert_allclose(uf, u, atol=1e-12)
@@ -261,3 +268,23 @@ def test_precision_auto_runs_what_the_vehicle_can_hold_and_writes_it(tmp_path):
     assert m["precision"] >= need and m["precision"] == pytest.approx(need, rel=0.1)
     assert m["status"] == "held"
     assert m["max_abs_v"] <= m["limits"]["max_speed"]
+
+
+@pytest.mark.parametrize("kind", ["unicycle", "car"])
+def test_one_robot_on_floats_moves_as_a_batch_on_arrays(kind):
+    """The whole bounded step (rows at the measured state, the accelerations against the
+    held command, the fallbacks) on Python floats for one robot and on arrays for a batch:
+    the same motion, with the real limits binding (the run starts from rest, off the
+    reference)."""
+    tr = Tracker.for_vehicle(kind, 0.3, rate=50)
+    ref = Reference.builtin("line")
+    q0 = default_initial(tr.vehicle, ref.at(ref.t0).pose)
+    one = simulate(tr, ref, q0, duration=6, rate=50, midpoint=True)
+    batch = simulate(tr, ref, np.stack([q0, q0]), duration=6, rate=50, midpoint=True)
+    C, b = tr.vehicle.limits.rate_rows(tr.vehicle.control_names)
+    rates = np.diff(one.commanded, axis=0) * 50
+    assert np.max(np.abs(rates @ C.T) / b) > 0.99  # an acceleration limit binds
+    for robot in range(2):
+        np.testing.assert_allclose(batch.q[:, robot], one.q, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(batch.commanded[:, robot], one.commanded, rtol=0,
+                                   atol=1e-9)

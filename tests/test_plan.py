@@ -20,7 +20,8 @@ import shapely
 from transverse import cli
 from transverse.errors import ParameterError
 from transverse.planning import Map, footprint_radius, plan, timed_reference, verify_motion
-from transverse.planning.timing import STEER_RATE_SHARE, TRANSITION, dubins_path
+from transverse.planning.curves import TRANSITION, dubins_path
+from transverse.planning.timing import STEER_RATE_SHARE
 from transverse.vehicles import Unicycle, make_vehicle
 
 MAPS = Path(__file__).resolve().parents[1] / "examples" / "maps"

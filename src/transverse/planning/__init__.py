@@ -3,10 +3,11 @@ approximation of a plan, independent collision checks, and OMPL's nonholonomic p
 comparison."""
 
 from .approximate import PlanResult, footprint_radius, plan
+from .curves import RoundedPath
 from .geometric import PLANNERS, GeometricPlan, path_is_free, plan_path
 from .maps import Map
 from .nonholonomic import NonholonomicPlan, count_cusps, plan_nonholonomic
-from .timing import RoundedPath, timed_reference
+from .timing import timed_reference
 from .verify import Verification, footprint_clearance, verify_motion
 
 __all__ = ["PLANNERS", "GeometricPlan", "Map", "NonholonomicPlan", "PlanResult",

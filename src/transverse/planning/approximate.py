@@ -36,18 +36,11 @@ from ..references import Reference
 from ..simulate import Result, simulate
 from ..trackers import Tracker
 from ..vehicles import Vehicle, make_vehicle
+from .curves import TRANSITION, RoundedPath, dubins_path, round_corners
 from .geometric import GeometricPlan, plan_path
 from .maps import Map
 from .nonholonomic import plan_nonholonomic
-from .timing import (
-    LIMIT_SHARE,
-    TRANSITION,
-    PlanLimits,
-    RoundedPath,
-    dubins_path,
-    round_corners,
-    time_path,
-)
+from .timing import LIMIT_SHARE, PlanLimits, time_path
 from .verify import Verification, verify_motion
 
 __all__ = ["PlanResult", "dubins_radius", "footprint_radius", "plan"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
 from ..errors import ParameterError
@@ -98,8 +100,10 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
 Tracker._factory = tracker_for_vehicle
 
 
-_TRACKER_OPTIONS = ("chart", "gain", "tube_fraction", "heading_bound", "steer_bound",
-                    "funnel_rate", "first_tube", "rate", "max_angle_step")
+#: the tracker's own options (tracker_for_vehicle's keyword-only ones; the rest of the
+#: keywords are the vehicle's)
+_TRACKER_OPTIONS = tuple(name for name, p in inspect.signature(tracker_for_vehicle)
+                         .parameters.items() if p.kind is inspect.Parameter.KEYWORD_ONLY)
 
 #: the precision ``"auto"`` falls back to where no tube can carry the reference within the
 #: vehicle's limits (the run then goes ahead, within the limits, and is judged against it)
