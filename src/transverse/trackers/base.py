@@ -24,7 +24,7 @@ from .. import _components as comp
 from .._validate import as_batch, check_finite, positive
 from ..errors import DomainError, NonFiniteError, ParameterError, ShapeError
 from ..vehicles import Vehicle
-from .bounded import Rows, toward
+from .bounded import Rows, acceleration_rows, toward
 from .sampling import predict_pose, reference_arrays
 
 __all__ = ["Tracker"]
@@ -197,20 +197,10 @@ class Tracker(ABC):
             return w
         prev = self._last_w if self._last_w is not None else np.zeros_like(w)
         C, b = veh.limits.control_rows(veh.control_names)
-        change = prev @ Ca.T
-        step = ba * period
-        batch = change.shape[:-1]
-        rows = Rows(np.concatenate([C, Ca]),
-                    np.concatenate([np.broadcast_to(-b, (*batch, len(b))), change - step], -1),
-                    np.concatenate([np.broadcast_to(b, (*batch, len(b))), change + step], -1),
-                    ())
+        accel, safe = acceleration_rows(Ca, ba, prev, period)
+        rows = Rows(C, -b, b, ()) + accel
         if np.all(rows.holds(w)):
             return w
-        # the previous command, slowed by the most the accelerations allow in one period
-        # (a control with no rate limit can stop at once)
-        with np.errstate(divide="ignore"):
-            slow = np.minimum(1.0, np.min(step / np.abs(change), axis=-1, initial=np.inf))
-        safe = np.where(np.any(Ca != 0, axis=0), (1.0 - slow)[..., None] * prev, 0.0)
         return toward(safe, w, rows)
 
     def held_controls(self, t, q, alpha, pose, twist, hold: float):

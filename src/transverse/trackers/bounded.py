@@ -159,6 +159,23 @@ def bounded_controls(ff: np.ndarray, fb: np.ndarray, rows: Rows
     return u, np.where(kept, s, -sigma)
 
 
+def acceleration_rows(Ca: np.ndarray, ba: np.ndarray, prev: np.ndarray, period: float,
+                      extra: int = 0) -> tuple[Rows, np.ndarray]:
+    """The accelerations' rows |Ca (w - prev)| <= ba period on u = (w, ``extra`` more
+    entries), and a command that keeps them and every other limit holding at 0: ``prev``
+    slowed as much as the accelerations allow in one period, with 0 for a control that has
+    no rate limit (it can stop at once) and for the extra entries."""
+    change = prev @ Ca.T
+    step = ba * period
+    C = np.concatenate([Ca, np.zeros((len(ba), extra))], axis=-1)
+    with np.errstate(divide="ignore"):
+        slow = np.minimum(1.0, np.min(step / np.abs(change), axis=-1, initial=np.inf))
+    limited = np.any(Ca != 0, axis=0)
+    start = np.concatenate([np.where(limited, (1.0 - slow)[..., None] * prev, 0.0),
+                            np.zeros((*prev.shape[:-1], extra))], axis=-1)
+    return Rows(C, change - step, change + step, ()), start
+
+
 #: largest feedback scale a sampled step may use to keep the accelerations' limits (more
 #: feedback than the gain asks, for a sample, rather than a command the limits forbid)
 MAX_SCALE = 2.0

@@ -23,6 +23,7 @@ from .base import Tracker
 from .bounded import (
     ANGLE_ROW,
     Rows,
+    acceleration_rows,
     bounded_controls,
     sample_controls,
     sample_controls_floats,
@@ -169,15 +170,7 @@ class TransverseTracker(Tracker):
         if previous is None or not previous[1] or data["ba"] is None:
             return None, None
         prev, period, _ = previous
-        Ca, ba = data["Ca"], data["ba"]
-        change = prev @ Ca.T
-        accel = Rows(data["Ca_u"], change - ba * period, change + ba * period, ())
-        with np.errstate(divide="ignore"):
-            slow = np.minimum(1.0, np.min(ba * period / np.abs(change), axis=-1,
-                                          initial=np.inf))
-        start = np.concatenate([np.where(data["limited"], (1.0 - slow)[..., None] * prev, 0.0),
-                                np.zeros((*prev.shape[:-1], self.n_angles))], axis=-1)
-        return accel, start
+        return acceleration_rows(data["Ca"], data["ba"], prev, period, self.n_angles)
 
     def _rows_floats(self, q, previous):
         """:meth:`limit_rows` and :meth:`_accel_rows` for one robot, as lists of
@@ -212,15 +205,13 @@ class TransverseTracker(Tracker):
     def _limit_data(self) -> dict:
         """The limits' rows that do not depend on the state, as arrays and float triples."""
         veh = self.vehicle
-        m, k = veh.n_controls, self.n_angles
+        m = veh.n_controls
         fixed = self._fixed_rows
         Ca, ba = veh.limits.rate_rows(veh.control_names)
         H, bound, _ = veh.angle_limits()
         return {"fixed": [(sparse(c), lo, hi, False) for c, lo, hi in zip(
                     fixed.C.tolist(), fixed.lo.tolist(), fixed.hi.tolist(), strict=True)],
                 "Ca": Ca, "ba": ba if len(ba) else None,
-                "Ca_u": np.concatenate([Ca, np.zeros((len(ba), k))], axis=-1),
-                "limited": np.any(Ca != 0, axis=0) if len(ba) else np.zeros(m, dtype=bool),
                 # the accelerations' rows on u as sparse terms (a row's terms on w are its
                 # terms on u: the angle rates' columns are zero)
                 "accel": [(sparse(c), b) for c, b in zip(Ca.tolist(), ba.tolist(),
