@@ -239,3 +239,10 @@ def test_morin_samson_refuses_a_heading_error_of_a_right_angle():
     with pytest.raises(DomainError, match="pi/2"):
         simulate(MorinSamsonTracker(kinematic()), "circle", [0.0, 0.0, np.pi / 2], 1.0,
                  rate=100)
+
+
+def test_morin_samson_initial_check_refuses_exactly_a_right_angle():
+    # cos(pi/2) is 6e-17 > 0 in floats: the check compares the angle itself
+    with pytest.raises(DomainError, match="pi/2"):
+        MorinSamsonTracker(kinematic()).check_initial([0.0, 0.0, np.pi / 2], [0.0, 0.0, 0.0])
+    MorinSamsonTracker(kinematic()).check_initial([0.0, 0.0, 1.5], [0.0, 0.0, 0.0])

@@ -99,7 +99,8 @@ class MorinSamsonTracker(RobotFrameTracker):
     def check_initial(self, q, ref_pose) -> None:
         super().check_initial(q, ref_pose)
         err = self._heading_error(q, ref_pose)
-        if np.any(np.cos(err) <= 0):
+        # |err| < pi/2 itself, not cos(err) > 0: cos(pi/2) rounds to 6e-17 > 0
+        if np.any(np.abs(err) >= np.pi / 2):
             worst = float(np.max(np.abs(err)))
             raise DomainError(f"the {self.name} law needs a heading error below pi/2; the "
                               f"initial one is {worst:.3g} rad")
