@@ -155,8 +155,9 @@ def test_the_compiled_se2_path_is_the_se2_law():
     rng = np.random.default_rng(RNG_SEED)
     for q, pose, twist, alpha, size in random_states(tracker, rng, 25):
         with_size(tracker, size)
+        # the kernel: [*ff, *fb]; its size is (a, b, a'/a, b'/b, centre, centre')
         out = np.array(tracker._kernel(q.tolist(), pose.tolist(), twist.tolist(),
-                                       alpha.tolist(), size))  # the kernel: [*ff, *fb]
+                                       alpha.tolist(), (*size, 0.0, 0.0)))
         ff, fb = out[:3], out[3:]
         ff_arr, fb_arr = tracker.split(np.zeros(1), q[None], alpha[None], pose[None],
                                        twist[None])  # the array path (a batch of one)

@@ -301,9 +301,11 @@ def chain_tube_bounds(f, position: tuple[int, int], heading_error: Callable,
 # --- the SE(2) function's sizing ---------------------------------------------------------
 
 @cache
-def se2_radius(b: float) -> float:
-    """max over alpha of |f_p| / a = sqrt(sin^2 alpha + (b/4)^2 sin^2 2 alpha)."""
-    res = torus_minimum(lambda al: -np.hypot(np.sin(al[..., 0]),
-                                             b / 4 * np.sin(2 * al[..., 0])),
-                        1, points_per_axis=4096)
-    return -res.value
+def se2_radius(b: float, centre: float = 0.0) -> float:
+    """max over alpha of |f_p| / a = sqrt(sin^2 alpha + b^2 sin^2 alpha (cos alpha / 2 -
+    c)^2), c the centre."""
+    def negative(al):
+        s = np.sin(al[..., 0])
+        return -np.hypot(s, b * s * (np.cos(al[..., 0]) / 2 - centre))
+
+    return -torus_minimum(negative, 1, points_per_axis=4096).value

@@ -64,6 +64,12 @@ class Tracker(ABC):
     def __init__(self) -> None:
         self.reset()
 
+    @property
+    def n_states(self) -> int:
+        """The size of the controller's state ``alpha``: its angles (a transverse tracker
+        with an adaptive tube adds its log size)."""
+        return self.n_angles
+
     @classmethod
     def for_vehicle(cls, vehicle: str | Vehicle = "unicycle", precision: float = 0.2,
                     **options) -> Tracker:
@@ -94,7 +100,7 @@ class Tracker(ABC):
         (see :func:`~transverse.trackers.sampling.reference_arrays`).
         """
         q = as_batch(q, self.vehicle.dim, "configuration q")
-        alpha = as_batch(alpha, self.n_angles, "alpha")
+        alpha = as_batch(alpha, self.n_states, "alpha")
         check_finite(np.asarray(t, dtype=float), "time t")
         pose, twist = reference_arrays(ref)
         return self.evaluate(np.asarray(t, dtype=float), q, alpha, pose, twist)
@@ -223,7 +229,7 @@ class Tracker(ABC):
 
     def reset(self, alpha=None) -> None:
         """Forget the controller's state; the next :meth:`step` starts from ``alpha``."""
-        self.alpha = None if alpha is None else as_batch(alpha, self.n_angles, "alpha").copy()
+        self.alpha = None if alpha is None else as_batch(alpha, self.n_states, "alpha").copy()
         self._last_t = None
         self._last_w = None
         self._previous = None

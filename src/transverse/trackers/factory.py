@@ -8,6 +8,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..vehicles import Vehicle, make_vehicle
+from .adaptive import SizeLaw
 from .base import Tracker
 from .chart import ChartTracker
 from .feasibility import Feasibility
@@ -23,6 +24,7 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
                         steer_bound: float | None = None, funnel_rate: float | None = 0.5,
                         first_tube: float | None = None, rate: float | None = None,
                         max_angle_step: float | None = None,
+                        adaptive: bool | SizeLaw = False, centre: float | None = None,
                         **vehicle_params) -> TransverseTracker:
     """The transverse tracker for a vehicle, given the precision wanted.
 
@@ -65,6 +67,15 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
         its limit at most geometrically over one period (docs/mathematics.md section 19).
     max_angle_step : float, optional
         Largest change of the torus angles per control sample, rad (default 0.4).
+    adaptive : bool or SizeLaw
+        The SE(2) tracker: the tube's size becomes a state of the controller that shrinks
+        where the reference can be followed exactly and grows back, up to the precision,
+        where it cannot or the limits bind (:mod:`~transverse.trackers.adaptive`; True
+        for the default :class:`SizeLaw`). Its tube starts as the funnel's (``funnel_rate``).
+    centre : float, optional
+        The SE(2) function's centre in [0, 1] (default 0, Prop. 2's image): with 1 the
+        tube's point at rest on an admissible reference is the reference's. An adaptive
+        tube moves it with its size (:class:`~transverse.functions.se2.SE2Shape`).
 
     The tracker's commands stay within the vehicle's limits (``vehicle.limits``) by
     design: the feedback's share is scaled down where a limit would be broken, which
@@ -87,9 +98,23 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
                                  "no funnel)")
         if steer_bound is not None:
             raise ParameterError("steer_bound applies to a car")
+        law = (SizeLaw() if adaptive is True else adaptive) or None
+        if law is not None and not isinstance(law, SizeLaw):
+            raise ParameterError(f"adaptive must be True, False or a SizeLaw, got "
+                                 f"{adaptive!r}")
+        if law is not None and centre is not None:
+            raise ParameterError("centre is the adaptive tube's to move with its size; "
+                                 "give one or the other")
         return SE2Tracker(vehicle, precision, gain=gain, tube_fraction=tube_fraction,
                           heading_bound=heading_bound, rate=rate,
-                          max_angle_step=max_angle_step)
+                          max_angle_step=max_angle_step,
+                          centre=0.0 if centre is None else centre,
+                          size_law=law, funnel_rate=funnel_rate if law else None)
+    if adaptive:
+        raise ParameterError(f"an adaptive tube is, so far, the se2 tracker's only (a "
+                             f"unicycle's default chart), not the {vehicle.kind}'s")
+    if centre is not None:
+        raise ParameterError("centre applies to the se2 tracker")
     return ChartTracker(vehicle, vehicle.chart() if chart is None else vehicle.chart(chart),
                         precision, gain=gain,
                         tube_fraction=tube_fraction, heading_bound=heading_bound,

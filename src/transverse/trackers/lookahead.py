@@ -59,9 +59,11 @@ def initial_alpha_for(tracker, reference, q, t0: float | None = None, *,
     found = np.flatnonzero(grid_minima(cost, k, per_axis))
     found = found[np.argsort(cost[found], kind="stable")][:8]
     if len(found) == 1:
-        return grid[found[0]].copy()
-    candidates = grid[found]
+        return tracker.with_start_size(grid[found[0]])
+    candidates = tracker.with_start_size(grid[found])
+    k = candidates.shape[-1]  # the controller's state: the angles, and an adaptive size
     shifts = np.concatenate([np.zeros((1, k)), spread * np.eye(k), -spread * np.eye(k)])
+    shifts[:, tracker.n_angles:] = 0.0  # the angles are spread, not the size
     alpha = (shifts[:, None, :] + candidates[None]).reshape(-1, k)
     batch = len(alpha)
     qb = np.broadcast_to(q, (batch, q.shape[-1])).copy()
@@ -80,7 +82,7 @@ def initial_alpha_for(tracker, reference, q, t0: float | None = None, *,
             w, rate = tracker.held_controls(times[i], qb, alpha, p, tw, period)
             qb = veh.advance(qb, veh.saturate(w), period / 2, 2)
             alpha = alpha + rate * period
-            fast = np.max(np.abs(rate), axis=-1)
+            fast = np.max(np.abs(rate[..., :tracker.n_angles]), axis=-1)
             ok = (np.isfinite(fast) & np.all(np.isfinite(qb), axis=-1)
                   & tracker.in_domain(qb, predict_pose(p, tw, period)))
             peak = np.where(ok, np.maximum(peak, fast), np.inf)

@@ -19,6 +19,7 @@ from ..functions.base import TransverseFunction
 from ..functions.torus import batched_argmin
 from ..functions.tube import Tube
 from . import lookahead
+from .adaptive import SizeLaw, admissibility, authority, on_tube, size_floor, size_rate
 from .base import Tracker
 from .bounded import (
     ANGLE_ROW,
@@ -27,6 +28,7 @@ from .bounded import (
     bounded_controls,
     sample_controls,
     sample_controls_floats,
+    scale_interval,
     sparse,
     sparse_dot,
 )
@@ -98,6 +100,19 @@ class TransverseTracker(Tracker):
     #: what :func:`~.factory.tracker_for_reference` found the vehicle can hold, if it
     #: built this tracker
     feasibility_result = None
+    #: how the tube's size moves with the state (:mod:`.adaptive`), None for a tube that
+    #: follows its schedule alone (fixed, or the funnel)
+    size_law: SizeLaw | None = None
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the tube's size is a state of the controller (:mod:`.adaptive`)."""
+        return self.size_law is not None
+
+    @property
+    def n_states(self) -> int:
+        """The controller's state: the angles, and the tube's log size if adaptive."""
+        return self.n_angles + (1 if self.adaptive else 0)
 
     def _design(self, rate, max_angle_step) -> None:
         """Set the sampled loop's design inputs (both positive)."""
@@ -136,6 +151,8 @@ class TransverseTracker(Tracker):
         the period actually held): :func:`~.bounded.sample_controls`. One robot runs on
         Python floats (:func:`~.bounded.sample_controls_floats`).
         """
+        if self.adaptive:
+            return self._evaluate_adaptive(t, q, alpha, pose, twist)
         previous = self._previous
         q_now = q if previous is None else previous[2]
         m = self.vehicle.n_controls
@@ -151,6 +168,73 @@ class TransverseTracker(Tracker):
         accel, start = self._accel_rows(previous)
         u, _ = sample_controls(ff, fb, self.limit_rows(q_now), accel, start)
         return u[..., :m], u[..., m:]
+
+    def _evaluate_adaptive(self, t, q, state, pose, twist):
+        """:meth:`evaluate` with the tube's log size rho as the state's last entry.
+
+        The law is affine in rho' (the tube's motion enters u_ff only, through df/dt):
+        u = u_ff(0) + rho' g + s u_fb. It is evaluated for a still tube and for a unit
+        rate. The tube keeps moving as it did (rho' held from the last sample) while the
+        feedback's scale s is chosen within every limit, as :meth:`evaluate` does; rho' then
+        moves towards :func:`~.adaptive.size_rate`'s (from the reference's admissibility,
+        the room the limits leave that s, and how near the tube the vehicle is) as far as
+        the limits allow, so that the tube's motion never makes a command jump past an
+        acceleration limit. z' = s K z holds exactly wherever s >= 0.
+        """
+        k = self.n_angles
+        alpha, rho = state[..., :k], state[..., k]
+        still, unit = self.adaptive_sizes(rho)
+        ff0, fb = self.split_sized(still, q, alpha, pose, twist)
+        ff1, _ = self.split_sized(unit, q, alpha, pose, twist)
+        g = ff1 - ff0
+        previous = self._previous
+        rows = self.limit_rows(q if previous is None else previous[2])
+        accel, start = self._accel_rows(previous)
+        both = rows if accel is None else rows + accel
+        held = np.zeros(np.shape(rho))
+        if previous is not None and self._alpha_dot is not None:
+            held = held + self._alpha_dot[..., k]
+        ff = ff0 + held[..., None] * g
+        lo, hi = scale_interval(ff, fb, both)
+        room = np.where((lo <= hi) & (hi >= 0.0), np.minimum(hi, 1.0), -1.0)
+        law = self.size_law
+        share = (admissibility(twist, law.lateral_tolerance) * authority(room, law)
+                 * on_tube(self.position_error_of_z(t, q, state, pose),
+                           self.tube.radius * np.exp(rho)))
+        cap, cap_rate = self.size_cap(t)
+        wanted = size_rate(rho, size_floor(twist, self.tube.radius, self.rate, law), cap,
+                           cap_rate, share, law, self.tube.funnel_rate or law.shrink_rate)
+        u, s = sample_controls(ff, fb, rows, accel, start)
+        if previous is None or self._alpha_dot is None:
+            held = np.where(s < 0, -s * held, held)  # a shrunk law slows the tube with it
+        t_lo, t_hi = scale_interval(u, g, both)
+        change = np.clip(wanted - held, np.minimum(t_lo, 0.0), np.maximum(t_hi, 0.0))
+        u = u + change[..., None] * g
+        m = self.vehicle.n_controls
+        return u[..., :m], np.concatenate([u[..., m:], (held + change)[..., None]], axis=-1)
+
+    def adaptive_sizes(self, rho) -> tuple[tuple, tuple]:
+        """The law's size tuples for the tube whose position radius is e^rho times the
+        target's: still, and moving with rho' = 1 (the law is affine in rho')."""
+        raise ParameterError(f"the {self.name} tracker has no adaptive tube")
+
+    def position_error_of_z(self, t, q, state, pose) -> np.ndarray:
+        """|z_p|, the position part of the error z the law drives to zero (m)."""
+        raise ParameterError(f"the {self.name} tracker has no adaptive tube")
+
+    def size_cap(self, t) -> tuple:
+        """The largest log size rho allowed at time t and its rate: the funnel's envelope
+        (0 once it has closed, or without a funnel)."""
+        raise ParameterError(f"the {self.name} tracker has no adaptive tube")
+
+    def tube_radius(self, state) -> np.ndarray:
+        """The tube's position radius (m) of controller states (..., n_states): the target's
+        times e^rho if adaptive, else the target's."""
+        state = np.asarray(state, dtype=float)
+        target = self.tube.radius
+        if not self.adaptive:
+            return np.full(state.shape[:-1], target)
+        return target * np.exp(state[..., self.n_angles])
 
     def deliverable(self, w, period):
         """``w`` itself: :meth:`evaluate` designed it within every limit (the controls',
@@ -320,7 +404,18 @@ class TransverseTracker(Tracker):
         best = batched_argmin(lambda index, alpha: self._alpha_cost(data, index, alpha),
                               int(np.prod(batch, dtype=int)), k,
                               points_per_axis=INITIAL_GRID.get(k, 6))
-        return best.reshape(*batch, k)
+        return self.with_start_size(best.reshape(*batch, k))
+
+    def with_start_size(self, alpha) -> np.ndarray:
+        """The controller's initial state for angles ``alpha`` (..., n_angles): adaptive, the
+        angles and the run's first log size (the funnel's first tube, :meth:`start`)."""
+        alpha = np.asarray(alpha, dtype=float)
+        if not self.adaptive:
+            return alpha
+        t0 = 0.0 if self.tube.schedule is None else self.tube.schedule[0]
+        rho0 = np.broadcast_to(np.asarray(self.size_cap(t0)[0], dtype=float),
+                               alpha.shape[:-1])
+        return np.concatenate([alpha, rho0[..., None]], axis=-1)
 
     def initial_alpha_for(self, reference, q, t0: float | None = None, *,
                           horizon: float = 2.0, period: float = 0.02,
