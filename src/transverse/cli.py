@@ -100,6 +100,12 @@ def _parser() -> argparse.ArgumentParser:
                      help=f"built-in reference: {', '.join(BUILTIN_REFERENCES)}")
     ref.add_argument("--reference-file", metavar="REF.csv",
                      help="reference CSV: t,x,y,theta[,vx,vy,omega]")
+    ref.add_argument("--reference-bag", metavar="BAG",
+                     help="ROS 2 bag (rosbag2 folder, .db3 or .mcap) with --topic: a Path, "
+                          "Odometry, PoseStamped or TF (with --frame) topic")
+    track.add_argument("--topic", default=None, help="--reference-bag: the topic")
+    track.add_argument("--frame", default=None, metavar="CHILD",
+                       help="--reference-bag on a TF topic: the child frame")
     track.add_argument("--precision", type=_precision, default="auto", metavar="METRES|auto",
                        help="position error bound after the transient; auto (default): the "
                             "smallest this vehicle can hold within its limits on this "
@@ -151,6 +157,8 @@ def _parser() -> argparse.ArgumentParser:
                             "from the settling time, the time after which it stays within)")
     track.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
     track.add_argument("--animate", action="store_true", help="also write tracking.gif")
+    track.add_argument("--format", action="append", choices=["mcap"], default=[],
+                       help="mcap: also write run.mcap, a recording Foxglove opens")
     _add_limits(track, _DEFAULT_LIMITS + "; with --physics the MuJoCo model's, which the "
                        "flags may only tighten")
 
@@ -317,8 +325,11 @@ def _track(args) -> int:
     options["funnel_rate"] = args.funnel_rate or None
     if args.first_tube is not None:
         options["first_tube"] = args.first_tube
+    if args.reference_bag is None and (args.topic or args.frame) is not None:
+        raise ParameterError("--topic and --frame apply to --reference-bag")
     reference = (Reference.builtin(args.reference) if args.reference
-                 else Reference.from_csv(args.reference_file))
+                 else Reference.from_csv(args.reference_file) if args.reference_file
+                 else Reference.from_bag(args.reference_bag, args.topic, frame=args.frame))
     duration = None if args.duration is None else positive(args.duration, "--duration")
     if duration is None and reference.duration is None:
         duration = 30.0
@@ -360,7 +371,8 @@ def _track(args) -> int:
         result = simulate(tracker, reference, q0, duration, rate=rate, progress=True,
                           midpoint=rate is not None and not args.no_midpoint)
     metrics = result.metrics(transient)
-    written = write_run(result, args.out, animate=args.animate, metrics=metrics)
+    written = write_run(result, args.out, animate=args.animate, metrics=metrics,
+                        mcap="mcap" in args.format)
     print(summary_table([(f"{veh.kind} ({tracker.name})", result)], transient=transient))
     print("wrote " + ", ".join(str(p) for p in written))
     return 0

@@ -132,8 +132,9 @@ def write_files(directory, writers: dict[str, Callable[[Path], object]]) -> list
 
 
 def write_run(result: Result, directory, *, animate: bool = False, name: str = "tracking",
-              metrics: dict | None = None) -> list[Path]:
-    """Write ``trajectory.csv``, ``metrics.json``, ``NAME.png`` (and ``NAME.gif``).
+              metrics: dict | None = None, mcap: bool = False) -> list[Path]:
+    """Write ``trajectory.csv``, ``metrics.json``, ``NAME.png`` (and ``NAME.gif``, and
+    ``run.mcap`` with ``mcap``: :meth:`Result.to_mcap`).
 
     Returns the paths written; see :func:`write_files`.
     """
@@ -145,6 +146,8 @@ def write_run(result: Result, directory, *, animate: bool = False, name: str = "
     }
     if animate:
         writers[f"{name}.gif"] = result.animate
+    if mcap:
+        writers["run.mcap"] = result.to_mcap
     return write_files(directory, writers)
 
 

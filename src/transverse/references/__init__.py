@@ -10,7 +10,9 @@ Sources of references:
 - built-ins with analytic poses and exact analytic velocities (:meth:`Reference.builtin`);
 - a body-frame twist profile, integrated once (:meth:`Reference.from_body_twist`), of which
   the built-in ``tour`` is one instance;
-- a CSV file in the format of docs/formats.md (:meth:`Reference.from_csv`).
+- a CSV file in the format of docs/formats.md (:meth:`Reference.from_csv`);
+- a topic of a ROS 2 bag: Path, Odometry, PoseStamped or a TF child frame
+  (:meth:`Reference.from_bag`).
 """
 
 from .builtin import BUILTIN_REFERENCES

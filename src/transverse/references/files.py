@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import NoReturn
 
 import numpy as np
-from scipy.interpolate import BSpline, CubicHermiteSpline, make_smoothing_spline
 
 from ..errors import InputFileError, ParameterError, ShapeError
+from .sampled import MIN_SAMPLES, MIN_SAMPLES_WITH_VELOCITY, motion_from_samples
 from .state import Evaluator, ReferenceState
 
 __all__ = ["read_csv", "write_csv"]
@@ -24,9 +24,8 @@ __all__ = ["read_csv", "write_csv"]
 _POSE_COLUMNS = ("t", "x", "y", "theta")
 _VELOCITY_COLUMNS = ("vx", "vy", "omega")
 _CSV_HEADER = ",".join(_POSE_COLUMNS + _VELOCITY_COLUMNS)
-# make_smoothing_spline needs at least 5 points; a Hermite spline needs 2.
-_MIN_ROWS_WITH_VELOCITY = 2
-_MIN_ROWS_WITHOUT_VELOCITY = 5
+_MIN_ROWS_WITH_VELOCITY = MIN_SAMPLES_WITH_VELOCITY
+_MIN_ROWS_WITHOUT_VELOCITY = MIN_SAMPLES
 
 
 def read_csv(path: Path) -> tuple[Evaluator, float, float]:
@@ -52,21 +51,9 @@ def read_csv(path: Path) -> tuple[Evaluator, float, float]:
     columns, data = _read_rows(path)
     t = data[:, columns.index("t")]
     pose = data[:, [columns.index(c) for c in _POSE_COLUMNS[1:]]]
-    pose[:, 2] = np.unwrap(pose[:, 2])
-    if "vx" in columns:
-        velocity = data[:, [columns.index(c) for c in _VELOCITY_COLUMNS]]
-        pose_fn = CubicHermiteSpline(t, pose, velocity, axis=0, extrapolate=False)
-    else:
-        # One smoothing parameter per coordinate: x, y and theta differ in scale.
-        parts = [make_smoothing_spline(t, pose[:, i]) for i in range(3)]
-        # Their knots depend on t alone, so the three share them and form one spline.
-        coefficients = np.stack([p.c for p in parts], axis=-1)
-        pose_fn = BSpline(parts[0].t, coefficients, parts[0].k, extrapolate=False)
-    velocity_fn = pose_fn.derivative()
-
-    def evaluate(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return pose_fn(times), velocity_fn(times)
-
+    velocity = (data[:, [columns.index(c) for c in _VELOCITY_COLUMNS]] if "vx" in columns
+                else None)
+    evaluate = motion_from_samples(t, pose, velocity)
     return evaluate, float(t[0]), float(t[-1])
 
 

@@ -1,7 +1,8 @@
 """The :class:`Reference` class: a reference motion, evaluated, checked, plotted and saved.
 
 The motions come from :mod:`.builtin` (analytic built-ins), :mod:`.profiles` (body-twist
-profiles) and :mod:`.files` (CSV files); :func:`reference` picks a built-in or a file by name.
+profiles), :mod:`.files` (CSV files) and :mod:`.bags` (ROS 2 bags); :func:`reference` picks a
+built-in or a CSV file by name.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ __all__ = ["Reference", "reference"]
 class Reference:
     """A reference motion: pose and velocity as functions of time.
 
-    Usually made with :meth:`builtin`, :meth:`from_body_twist` or :meth:`from_csv`.
+    Usually made with :meth:`builtin`, :meth:`from_body_twist`, :meth:`from_csv` or
+    :meth:`from_bag`.
 
     Parameters
     ----------
@@ -253,6 +255,64 @@ class Reference:
         path = Path(path)
         evaluate, t0, t_end = read_csv(path)
         return cls(evaluate, name=path.stem, t0=t0, t_end=t_end)
+
+    @classmethod
+    def from_bag(cls, path: str | os.PathLike, topic: str, *, frame: str | None = None
+                 ) -> Reference:
+        """Read a reference from a topic of a ROS 2 bag (format in docs/formats.md).
+
+        The bag is a rosbag2 folder (sqlite3 or MCAP storage), or its ``.db3`` or ``.mcap``
+        file, read with ``rosbags``: no ROS installation is needed. The topic's type says
+        where the poses are:
+
+        - ``nav_msgs/msg/Path``: the poses of the topic's last message (a planner that
+          replans publishes many; the last is the one in force), each timed by its own
+          header stamp;
+        - ``nav_msgs/msg/Odometry``: ``pose.pose`` of each message (the twist is not used);
+        - ``geometry_msgs/msg/PoseStamped``: ``pose`` of each message;
+        - ``tf2_msgs/msg/TFMessage``: every transform whose ``child_frame_id`` is ``frame``
+          (required for this type, and only for it), the child frame's pose in its parent.
+
+        Times are the header stamps (not the bag's record times), shifted so that t = 0 at
+        the first pose: unlike a CSV's t, which :meth:`from_csv` keeps, a stamp is a clock
+        time (seconds since 1970), too large for the controller's arithmetic. x, y are the
+        position, theta the yaw of the quaternion (z and the roll and pitch are ignored).
+        The poses then make the reference as a CSV without velocity columns does (the same
+        code): theta unwrapped, a smoothing spline per coordinate chosen by generalised
+        cross-validation, the velocity its derivative (Odometry's measured twist is not
+        used, so that pose and velocity agree).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The bag.
+        topic : str
+            The topic, e.g. ``"/odom"``.
+        frame : str, optional
+            The child frame of a ``tf2_msgs/msg/TFMessage`` topic, e.g. ``"base_link"``.
+
+        Returns
+        -------
+        Reference
+            Named ``BAG:TOPIC`` (``BAG:TOPIC:FRAME``), defined on [0, last stamp - first].
+
+        Raises
+        ------
+        InputFileError
+            With one line naming the bag, for a missing path, a file or folder that is not
+            a readable ROS 2 bag (a truncated or damaged one too), and poses that do not
+            make a reference: fewer than 5, stamps all zero (an untimed Path) or not
+            strictly increasing, in several frames, not finite, or a zero quaternion.
+        ParameterError
+            Naming the topic or frame, for a topic not in the bag (listing its topics), of
+            a type that is not one of the four (naming it and the supported ones), a
+            transform topic without ``frame``, a ``frame`` on no transform of the topic
+            (listing its child frames), or a ``frame`` for another type.
+        """
+        from .bags import read_bag
+
+        evaluate, t_end, name = read_bag(path, topic, frame=frame)
+        return cls(evaluate, name=name, t0=0.0, t_end=t_end)
 
     def to_csv(self, path: str | os.PathLike, t) -> None:
         """Write ``t,x,y,theta,vx,vy,omega`` rows at times ``t``.

@@ -1,0 +1,296 @@
+"""ROS 2 bags in (``Reference.from_bag``) and MCAP recordings out (``Result.to_mcap``).
+
+The bags are written by ``rosbags`` itself, with both storage plugins, and hold a known
+motion: a circle (radius 2 m at 0.5 m/s, counterclockwise from the origin heading 0, as
+the built-in ``circle``) sampled at 20 Hz for 10 s, with stamps starting at a clock time
+(as a real bag's do). The recordings are read back with the ``mcap`` reader and the ROS 2
+decoder, as Foxglove reads them.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+import transverse as tv
+from transverse import cli
+from transverse.errors import InputFileError, ParameterError, TransverseError
+
+TYPES = get_typestore(Stores.ROS2_HUMBLE)
+RADIUS, SPEED, RATE, DURATION = 2.0, 0.5, 20.0, 10.0
+# a clock time with a fractional second, so that the shift to t = 0 is exercised
+START_NS = 1_700_000_000 * 10**9 + 123_456_789
+STORAGES = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
+TYPE_NAMES = {"path": "nav_msgs/msg/Path", "odometry": "nav_msgs/msg/Odometry",
+              "pose": "geometry_msgs/msg/PoseStamped", "tf": "tf2_msgs/msg/TFMessage"}
+
+
+def circle(t):
+    """Pose and velocity of the circle at times t, (..., 3) each."""
+    th = SPEED / RADIUS * t
+    pose = np.stack([RADIUS * np.sin(th), RADIUS * (1 - np.cos(th)), th], axis=-1)
+    velocity = np.stack([SPEED * np.cos(th), SPEED * np.sin(th), np.full_like(t, SPEED / RADIUS)],
+                        axis=-1)
+    return pose, velocity
+
+
+# --- writing bags ---------------------------------------------------------------------------
+
+def _msg(name, *args):
+    return TYPES.types[name](*args)
+
+
+def _header(ns: int, frame: str):
+    return _msg("std_msgs/msg/Header", _msg("builtin_interfaces/msg/Time", ns // 10**9,
+                                            ns % 10**9), frame)
+
+
+def _pose(x, y, yaw):
+    return _msg("geometry_msgs/msg/Pose", _msg("geometry_msgs/msg/Point", x, y, 0.0),
+                _msg("geometry_msgs/msg/Quaternion", 0.0, 0.0, math.sin(yaw / 2),
+                     math.cos(yaw / 2)))
+
+
+def _stamps(n: int) -> list[int]:
+    return [START_NS + round(i * 1e9 / RATE) for i in range(n)]
+
+
+def _messages(kind: str, stamps: list[int], poses: np.ndarray) -> list[tuple[int, object]]:
+    """(record time, message) of a topic of ``kind`` holding the timed poses."""
+    # record times (the order the bag keeps) are later than the stamps and jittered, so
+    # that a reader taking them for the stamps would be seen
+    record = [START_NS + round(i * 1e9 / RATE) + 5_000_000 + 1_000_000 * (i % 3)
+              for i in range(len(stamps))]
+    if kind == "path":
+        poses_msgs = [_msg("geometry_msgs/msg/PoseStamped", _header(s, "map"), _pose(*p))
+                      for s, p in zip(stamps, poses, strict=True)]
+        # an earlier, shorter plan first: the last message is the one read
+        early = _msg("nav_msgs/msg/Path", _header(stamps[0], "map"), poses_msgs[:7])
+        last = _msg("nav_msgs/msg/Path", _header(stamps[0], "map"), poses_msgs)
+        return [(record[0], early), (record[-1], last)]
+    out = []
+    zero_twist = _msg("geometry_msgs/msg/TwistWithCovariance", _msg(
+        "geometry_msgs/msg/Twist", _msg("geometry_msgs/msg/Vector3", 9.0, 9.0, 9.0),
+        _msg("geometry_msgs/msg/Vector3", 9.0, 9.0, 9.0)), np.zeros(36))
+    for r, s, (x, y, yaw) in zip(record, stamps, poses, strict=True):
+        if kind == "odometry":
+            # a twist that disagrees with the poses: it must not be used
+            message = _msg("nav_msgs/msg/Odometry", _header(s, "odom"), "base_link",
+                           _msg("geometry_msgs/msg/PoseWithCovariance", _pose(x, y, yaw),
+                                np.zeros(36)), zero_twist)
+        elif kind == "pose":
+            message = _msg("geometry_msgs/msg/PoseStamped", _header(s, "map"),
+                           _pose(x, y, yaw))
+        else:
+            def transform(child, px, py, pyaw, s=s):
+                q = _pose(px, py, pyaw).orientation
+                return _msg("geometry_msgs/msg/TransformStamped", _header(s, "odom"), child,
+                            _msg("geometry_msgs/msg/Transform",
+                                 _msg("geometry_msgs/msg/Vector3", px, py, 0.0), q))
+            # another frame in the same messages, which must not be mixed in
+            message = _msg("tf2_msgs/msg/TFMessage", [transform("laser", 5.0, 5.0, 1.0),
+                                                      transform("base_link", x, y, yaw)])
+        out.append((r, message))
+    return out
+
+
+def write_bag(folder: Path, topics: dict[str, tuple[str, list[tuple[int, object]]]],
+              storage: str = "sqlite3") -> Path:
+    """A rosbag2 folder with ``{topic: (kind, [(record time, message), ...])}``."""
+    with Writer(folder, version=9, storage_plugin=STORAGES[storage]) as writer:
+        for topic, (kind, messages) in topics.items():
+            name = TYPE_NAMES.get(kind, kind)
+            connection = writer.add_connection(topic, name, typestore=TYPES)
+            for record, message in messages:
+                writer.write(connection, record, TYPES.serialize_cdr(message, name))
+    return folder
+
+
+def sampled_circle() -> tuple[list[int], np.ndarray]:
+    """The stamps (ns) and poses of the circle's samples, the heading wrapped to (-pi, pi]."""
+    stamps = _stamps(round(DURATION * RATE) + 1)
+    pose, _ = circle((np.array(stamps) - START_NS) / 1e9)
+    pose[:, 2] = (pose[:, 2] + np.pi) % (2 * np.pi) - np.pi  # as a quaternion gives it back
+    return stamps, pose
+
+
+def circle_bag(folder: Path, kind: str, storage: str = "sqlite3") -> Path:
+    """A bag whose topic /ref of ``kind`` holds the circle, and a String topic /chatter."""
+    stamps, pose = sampled_circle()
+    chatter = [(stamps[0], _msg("std_msgs/msg/String", "hello"))]
+    return write_bag(folder, {"/ref": (kind, _messages(kind, stamps, pose)),
+                              "/chatter": ("std_msgs/msg/String", chatter)}, storage)
+
+
+# --- reading them back ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("kind", TYPE_NAMES)
+def test_bag_reads_back_the_motion(tmp_path, kind, storage):
+    bag = circle_bag(tmp_path / "run", kind, storage)
+    frame = "base_link" if kind == "tf" else None
+    ref = tv.Reference.from_bag(bag, "/ref", frame=frame)
+    assert ref.t0 == 0.0  # the first stamp is t = 0
+    assert ref.t_end == pytest.approx(DURATION, abs=1e-9)
+    assert ref.name == "run:/ref" + (":base_link" if frame else "")
+    t = np.linspace(0.0, DURATION, 1001)
+    state, (pose, velocity) = ref.at(t), circle(t)
+    # Clean samples: the smoothing spline nearly interpolates, its error 2e-5 m at most
+    # (near the ends, where the natural boundary condition bends it); 1e-4 leaves room.
+    np.testing.assert_allclose(state.pose[:, :2], pose[:, :2], atol=1e-4)
+    # the heading is unwrapped: continuous over the 2.5 rad turned, not wrapped to (-pi, pi]
+    np.testing.assert_allclose(state.theta, pose[:, 2], atol=1e-4)
+    # The velocity is the spline's derivative: within 1e-6 away from the ends, and within
+    # 5e-3 m/s over the first and last second, where the boundary condition costs accuracy.
+    inner = (t > 1.0) & (t < DURATION - 1.0)
+    np.testing.assert_allclose(state.velocity[inner], velocity[inner], atol=1e-6)
+    np.testing.assert_allclose(state.velocity, velocity, atol=5e-3)
+
+
+def test_bag_reference_is_the_csv_reference(tmp_path):
+    """The same samples make the same reference from a bag as from a CSV: one code path."""
+    bag = circle_bag(tmp_path / "run", "pose")
+    stamps, pose = sampled_circle()
+    t = (np.array(stamps) - START_NS) / 1e9
+    # the yaw the bag holds: that of the quaternion written, as the reader computes it
+    qz, qw = np.sin(pose[:, 2] / 2), np.cos(pose[:, 2] / 2)
+    pose[:, 2] = np.arctan2(2 * (qw * qz), qw**2 - qz**2)
+    csv = tmp_path / "ref.csv"
+    np.savetxt(csv, np.column_stack([t, pose]), delimiter=",", header="t,x,y,theta",
+               comments="", fmt="%.17g")
+    times = np.linspace(0, DURATION, 77)
+    a, b = tv.Reference.from_bag(bag, "/ref").at(times), tv.Reference.from_csv(csv).at(times)
+    np.testing.assert_array_equal(a.pose, b.pose)
+    np.testing.assert_array_equal(a.velocity, b.velocity)
+
+
+def test_bag_file_inside_the_folder_is_read(tmp_path):
+    bag = circle_bag(tmp_path / "run", "odometry", "mcap")
+    (file,) = bag.glob("*.mcap")
+    ref = tv.Reference.from_bag(file, "/ref")
+    np.testing.assert_allclose(ref.pose(5.0), circle(np.array(5.0))[0], atol=1e-4)
+
+
+# --- the bad-input contract -------------------------------------------------------------------
+
+def _refused(error, match, path, topic="/ref", frame=None):
+    with pytest.raises(error, match=match) as info:
+        tv.Reference.from_bag(path, topic, frame=frame)
+    assert isinstance(info.value, TransverseError)
+    assert "\n" not in str(info.value)  # one line, as the command line prints it
+    return str(info.value)
+
+
+def test_missing_bag(tmp_path):
+    _refused(InputFileError, r"nowhere: no such bag", tmp_path / "nowhere")
+
+
+def test_folder_that_is_not_a_bag(tmp_path):
+    (tmp_path / "empty").mkdir()
+    _refused(InputFileError, r"empty: not a readable ROS 2 bag", tmp_path / "empty")
+    (tmp_path / "notes.txt").write_text("hello")
+    _refused(InputFileError, r"notes\.txt: not a readable ROS 2 bag", tmp_path / "notes.txt")
+
+
+@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("keep", [0.0, 0.5, 0.9])
+def test_truncated_bag(tmp_path, storage, keep):
+    bag = circle_bag(tmp_path / "run", "pose", storage)
+    (file,) = [p for p in bag.iterdir() if p.suffix in (".db3", ".mcap")]
+    data = file.read_bytes()
+    file.write_bytes(data[:int(len(data) * keep)])
+    _refused(InputFileError, r"run: not a readable ROS 2 bag", bag)
+
+
+def test_missing_topic_lists_the_topics(tmp_path):
+    bag = circle_bag(tmp_path / "run", "odometry")
+    text = _refused(ParameterError, r"topic '/odom' is not in the bag", bag, "/odom")
+    assert "/ref (nav_msgs/msg/Odometry)" in text and "/chatter (std_msgs/msg/String)" in text
+    _refused(ParameterError, r"no topic given; its pose topics: /ref", bag, None)
+
+
+def test_wrong_type_names_it_and_the_supported_ones(tmp_path):
+    bag = circle_bag(tmp_path / "run", "pose")
+    text = _refused(ParameterError, r"topic /chatter has type std_msgs/msg/String, which is "
+                                    r"not a pose", bag, "/chatter")
+    assert all(name in text for name in TYPE_NAMES.values())
+
+
+def test_tf_frame_contract(tmp_path):
+    bag = circle_bag(tmp_path / "run", "tf")
+    text = _refused(ParameterError, r"no transform to child frame 'base_footprint'", bag,
+                    frame="base_footprint")
+    assert "base_link (in odom), laser (in odom)" in text
+    _refused(ParameterError, r"choose a child frame .*base_link \(in odom\)", bag)
+    other = circle_bag(tmp_path / "odom", "odometry")
+    _refused(ParameterError, r"frame 'base_link' applies only to a tf2_msgs/msg/TFMessage",
+             other, frame="base_link")
+
+
+def _poses_bag(folder, stamps, poses=None, kind="pose"):
+    poses = np.zeros((len(stamps), 3)) if poses is None else poses
+    return write_bag(folder, {"/ref": (kind, _messages(kind, stamps, poses))})
+
+
+def test_too_few_poses(tmp_path):
+    _refused(InputFileError, r"topic /ref: 4 messages; at least 5 timed poses",
+             _poses_bag(tmp_path / "few", _stamps(4)))
+    _refused(InputFileError, r"topic /ref: 4 poses of the Path",
+             _poses_bag(tmp_path / "few_path", _stamps(4), kind="path"))
+
+
+def test_stamps_not_increasing(tmp_path):
+    stamps = _stamps(8)
+    stamps[5] = stamps[3]
+    _refused(InputFileError, r"the stamp of pose 5 \(1700000000\.273456789 s\) does not "
+                             r"increase from that of pose 4", _poses_bag(tmp_path / "back",
+                                                                          stamps))
+
+
+def test_untimed_path(tmp_path):
+    _refused(InputFileError, r"every header stamp is zero.*untimed",
+             _poses_bag(tmp_path / "plan", [0] * 8, kind="path"))
+
+
+def test_poses_in_several_frames_or_without_rotation(tmp_path):
+    stamps = _stamps(6)
+    messages = _messages("pose", stamps, np.zeros((6, 3)))
+    messages[2][1].header.frame_id = "odom"
+    bag = write_bag(tmp_path / "mixed", {"/ref": ("pose", messages)})
+    _refused(InputFileError, r"several frames \('map', 'odom'\)", bag)
+    messages = _messages("pose", stamps, np.zeros((6, 3)))
+    q = messages[4][1].pose.orientation
+    q.x = q.y = q.z = q.w = 0.0
+    _refused(InputFileError, r"pose 4 has a zero quaternion",
+             write_bag(tmp_path / "zero", {"/ref": ("pose", messages)}))
+
+
+def test_cli_refuses_a_bad_bag_in_one_line(tmp_path, capsys):
+    bag = circle_bag(tmp_path / "run", "pose")
+    for args in (["--topic", "/odom"], []):
+        status = cli.main(["track", "--vehicle", "unicycle", "--reference-bag", str(bag),
+                           *args, "--out", str(tmp_path / "out")])
+        err = capsys.readouterr().err
+        assert status == 2
+        assert err.count("\n") == 1 and err.startswith("transverse track: error: ")
+        assert "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+    status = cli.main(["track", "--vehicle", "unicycle", "--reference", "line", "--topic",
+                       "/ref", "--out", str(tmp_path / "out")])
+    assert status == 2
+    assert "--topic and --frame apply to --reference-bag" in capsys.readouterr().err
+
+
+def test_unreadable_copy_is_refused_not_crashed(tmp_path):
+    """A bag folder whose metadata names a storage file that is gone."""
+    bag = circle_bag(tmp_path / "run", "pose", "mcap")
+    for file in bag.glob("*.mcap"):
+        file.unlink()
+    _refused(InputFileError, r"run: not a readable ROS 2 bag", bag)
