@@ -294,3 +294,210 @@ def test_unreadable_copy_is_refused_not_crashed(tmp_path):
     for file in bag.glob("*.mcap"):
         file.unlink()
     _refused(InputFileError, r"run: not a readable ROS 2 bag", bag)
+
+
+# --- MCAP recordings --------------------------------------------------------------------------
+
+SINGLE_TOPICS = {"/reference/pose": "geometry_msgs/msg/PoseStamped",
+                 "/reference/path": "nav_msgs/msg/Path",
+                 "/tube": "visualization_msgs/msg/Marker",
+                 "/tf": "tf2_msgs/msg/TFMessage"}
+ROBOT_TOPICS = {"/vehicle/pose": "geometry_msgs/msg/PoseStamped",
+                "/vehicle/tracked_pose": "geometry_msgs/msg/PoseStamped",
+                "/vehicle/footprint": "visualization_msgs/msg/Marker",
+                "/controls": "std_msgs/msg/Float64MultiArray",
+                "/controls/commanded": "std_msgs/msg/Float64MultiArray",
+                "/errors": "std_msgs/msg/Float64MultiArray"}
+
+
+def read_mcap(path: Path) -> tuple[dict[str, str], dict[str, list]]:
+    """{topic: schema name} and {topic: [(log time, decoded message), ...]} of a recording,
+    read as Foxglove does: the mcap reader with the ROS 2 decoder, in log-time order."""
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        schemas = {c.topic: summary.schemas[c.schema_id].name
+                   for c in summary.channels.values()}
+        assert all(c.message_encoding == "cdr" for c in summary.channels.values())
+        messages = {topic: [] for topic in schemas}
+        for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            messages[channel.topic].append((message.log_time, decoded))
+    return schemas, messages
+
+
+def stamp(header) -> int:
+    return header.stamp.sec * 10**9 + header.stamp.nanosec
+
+
+def yaw(q) -> float:
+    return math.atan2(2 * q.w * q.z, q.w**2 - q.z**2)
+
+
+def wrapped(angles) -> np.ndarray:
+    return np.angle(np.exp(1j * np.asarray(angles)))
+
+
+def check_poses(messages, poses: np.ndarray, stamps: np.ndarray) -> None:
+    got = np.array([[m.pose.position.x, m.pose.position.y, yaw(m.pose.orientation)]
+                    for _, m in messages])
+    np.testing.assert_array_equal(got[:, :2], poses[:, :2])
+    # theta goes through sin and cos of its half: a few rounding units, on the circle
+    np.testing.assert_allclose(wrapped(got[:, 2] - poses[:, 2]), 0.0, atol=1e-14)
+    assert [stamp(m.header) for _, m in messages] == stamps.tolist()
+    assert all(m.header.frame_id == "world" for _, m in messages)
+
+
+def check_arrays(messages, values: np.ndarray, label: str) -> None:
+    assert all(m.layout.dim[0].label == label for _, m in messages)
+    np.testing.assert_array_equal(np.array([m.data for _, m in messages]), values)
+
+
+@pytest.fixture(scope="module")
+def line_run():
+    """A unicycle on ``line`` for 2 s at 50 Hz, off the reference at the start."""
+    ref = tv.Reference.builtin("line")
+    tracker, _ = tv.tracker_for_reference("unicycle", ref, 0.3, duration=2.0, rate=50)
+    return tv.simulate(tracker, ref, [-0.4, 0.3, 0.4], 2.0, rate=50, midpoint=True)
+
+
+def test_mcap_recording_holds_the_run(tmp_path, line_run):
+    res = line_run
+    res.to_mcap(tmp_path / "run.mcap")
+    schemas, messages = read_mcap(tmp_path / "run.mcap")
+    assert schemas == {**SINGLE_TOPICS, **ROBOT_TOPICS}
+    stamps = np.round(res.t * 1e9).astype(np.int64)
+    n = len(res.t)
+    for topic, found in messages.items():
+        assert len(found) == (1 if topic == "/reference/path" else n), topic
+        if len(found) > 1:
+            times = [log for log, _ in found]
+            assert times == stamps.tolist()  # log time = header stamp: strictly increasing
+            assert np.all(np.diff(times) > 0)
+    check_poses(messages["/vehicle/pose"], res.q[:, :3], stamps)
+    check_poses(messages["/vehicle/tracked_pose"], res.tracked, stamps)
+    check_poses(messages["/reference/pose"], res.reference.pose, stamps)
+    check_arrays(messages["/controls"], res.controls, "v,omega")
+    check_arrays(messages["/controls/commanded"], res.commanded, "v,omega")
+    check_arrays(messages["/errors"], np.column_stack([res.errors.position, res.errors.heading,
+                                                       res.bound()]),
+                 "position,heading,bound")
+    tube = [m for _, m in messages["/tube"]]
+    assert all(m.type == 3 and m.header.frame_id == "world" for m in tube)  # CYLINDER
+    np.testing.assert_array_equal([m.scale.x / 2 for m in tube], res.bound())
+    np.testing.assert_array_equal([[m.pose.position.x, m.pose.position.y] for m in tube],
+                                  res.reference.pose[:, :2])
+    # the footprint: the outlines' edges, as point pairs
+    polygons = res.vehicle.outlines(res.q[-1])
+    last = messages["/vehicle/footprint"][-1][1]
+    assert last.type == 5  # LINE_LIST
+    assert len(last.points) == 2 * sum(len(p) for p in polygons)
+    body = polygons[0]
+    np.testing.assert_array_equal([[p.x, p.y] for p in last.points[:2 * len(body):2]], body)
+    np.testing.assert_array_equal([[p.x, p.y] for p in last.points[1:2 * len(body):2]],
+                                  np.roll(body, -1, axis=0))
+    # /tf: the vehicle's and the reference's frames in world, at every sample
+    for k, (_, message) in enumerate(messages["/tf"]):
+        frames = {tr.child_frame_id: tr for tr in message.transforms}
+        assert set(frames) == {"base_link", "reference"}
+        assert all(tr.header.frame_id == "world" and stamp(tr.header) == stamps[k]
+                   for tr in message.transforms)
+        base = frames["base_link"].transform
+        assert (base.translation.x, base.translation.y) == tuple(res.q[k, :2])
+        assert wrapped(yaw(base.rotation) - res.q[k, 2]) == pytest.approx(0.0, abs=1e-14)
+    path = messages["/reference/path"][0][1]
+    assert len(path.poses) == n
+    assert path.poses[-1].pose.position.x == res.reference.pose[-1, 0]
+
+
+def test_mcap_batch_has_one_namespace_per_robot(tmp_path):
+    ref = tv.Reference.builtin("circle")
+    tracker, _ = tv.tracker_for_reference("car", ref, 0.4, duration=1.0, rate=50)
+    q0 = np.array([[-0.3, 0.2, 0.2, 0.0], [0.3, -0.2, -0.2, 0.0]])
+    res = tv.simulate(tracker, ref, q0, 1.0, rate=50)
+    res.to_mcap(tmp_path / "batch.mcap")
+    schemas, messages = read_mcap(tmp_path / "batch.mcap")
+    assert set(schemas) == set(SINGLE_TOPICS) | {f"/robot{i}{topic}" for i in range(2)
+                                                 for topic in ROBOT_TOPICS}
+    stamps = np.round(res.t * 1e9).astype(np.int64)
+    for i in range(2):
+        check_poses(messages[f"/robot{i}/vehicle/pose"], res.q[:, i, :3], stamps)
+        check_arrays(messages[f"/robot{i}/controls"], res.controls[:, i], "v,steer_rate")
+        check_arrays(messages[f"/robot{i}/errors"],
+                     np.column_stack([res.errors.position[:, i], res.errors.heading[:, i],
+                                      res.bound()]), "position,heading,bound")
+    frames = {tr.child_frame_id for tr in messages["/tf"][0][1].transforms}
+    assert frames == {"reference", "robot0/base_link", "robot1/base_link"}
+
+
+def test_mcap_train_has_a_frame_per_trailer(tmp_path):
+    ref = tv.Reference.builtin("line")
+    tracker = tv.Tracker.for_vehicle("unicycle-trailers", 0.5, rate=50, hitches=[0.5, 0.4])
+    from transverse.report import default_initial
+
+    q0 = default_initial(tracker.vehicle, ref.pose(0.0))
+    res = tv.simulate(tracker, ref, q0, 0.5, rate=50)
+    res.to_mcap(tmp_path / "train.mcap")
+    _, messages = read_mcap(tmp_path / "train.mcap")
+    frames = {tr.child_frame_id: tr.transform for tr in messages["/tf"][-1][1].transforms}
+    assert set(frames) == {"base_link", "trailer_1", "trailer_2", "reference"}
+    last = frames["trailer_2"]
+    # the last trailer is the tracked body
+    assert (last.translation.x, last.translation.y) == pytest.approx(tuple(res.tracked[-1, :2]),
+                                                                     abs=1e-15)
+
+
+def test_mcap_map_is_an_occupancy_grid(tmp_path, line_run):
+    import shapely
+
+    from transverse.planning.maps import Map
+    from transverse.recording import write_mcap
+
+    world = Map((0.0, -1.0, 4.0, 1.0), [shapely.box(1.0, 0.0, 2.0, 0.5)], name="box")
+    write_mcap(line_run, tmp_path / "plan.mcap", world=world)
+    schemas, messages = read_mcap(tmp_path / "plan.mcap")
+    assert schemas["/map"] == "nav_msgs/msg/OccupancyGrid"
+    ((log, grid),) = messages["/map"]
+    assert log == round(line_run.t[0] * 1e9)
+    info = grid.info
+    assert (info.width, info.height) == (80, 40)
+    assert info.resolution == pytest.approx(0.05)
+    assert (info.origin.position.x, info.origin.position.y) == (0.0, -1.0)
+    cells = np.array(grid.data).reshape(info.height, info.width)  # row 0 at the origin
+    occupied = np.argwhere(cells == 100)
+    assert set(np.unique(cells)) == {0, 100}
+    # exactly the cells of the box x in [1, 2], y in [0, 0.5]: columns 20-39, rows 20-29
+    assert occupied[:, 1].min() == 20 and occupied[:, 1].max() == 39
+    assert occupied[:, 0].min() == 20 and occupied[:, 0].max() == 29
+    assert len(occupied) == 20 * 10
+
+
+def test_mcap_refuses_negative_times(tmp_path):
+    t = np.linspace(-1.0, 1.0, 21)
+    csv = tmp_path / "ref.csv"
+    np.savetxt(csv, np.column_stack([t, 0.3 * t, 0 * t, 0 * t]), delimiter=",",
+               header="t,x,y,theta", comments="")
+    ref = tv.Reference.from_csv(csv)
+    tracker, _ = tv.tracker_for_reference("unicycle", ref, 0.3, duration=0.5, rate=20)
+    res = tv.simulate(tracker, ref, [-0.4, 0.2, 0.1], 0.5, rate=20)
+    with pytest.raises(ParameterError, match=r"times >= 0 .* starts at t = -1 s"):
+        res.to_mcap(tmp_path / "run.mcap")
+
+
+def test_cli_tracks_a_bag_and_records_mcap(tmp_path):
+    bag = circle_bag(tmp_path / "run", "tf", "mcap")
+    out = tmp_path / "out"
+    status = cli.main(["track", "--vehicle", "unicycle", "--reference-bag", str(bag),
+                       "--topic", "/ref", "--frame", "base_link", "--duration", "3",
+                       "--rate", "50", "--precision", "0.3", "--format", "mcap",
+                       "--out", str(out)])
+    assert status == 0
+    assert {p.name for p in out.iterdir()} == {"trajectory.csv", "metrics.json",
+                                               "tracking.png", "run.mcap"}
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    ref = tv.Reference.from_bag(bag, "/ref", frame="base_link")
+    # the run follows the bag's reference (t from 0 at the first stamp) ...
+    np.testing.assert_allclose(traj[:, 9:12], ref.pose(traj[:, 0]), atol=1e-12)
+    _, messages = read_mcap(out / "run.mcap")
+    # ... and the recording holds every row of the trajectory
+    assert len(messages["/vehicle/pose"]) == len(traj) == 151

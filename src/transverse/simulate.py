@@ -241,6 +241,14 @@ class Result:
             writer.writerow(header)
             writer.writerows([f"{v:.17g}" for v in row] for row in table)
 
+    def to_mcap(self, path) -> None:
+        """Write ``run.mcap``, a recording Foxglove opens: the poses, controls, errors, tube
+        and frames of every sample as ROS 2 messages (channels in docs/formats.md; see
+        :func:`transverse.recording.write_mcap`)."""
+        from .recording import write_mcap
+
+        write_mcap(self, path)
+
     def plot(self, path=None, **kwargs):
         """Paths with vehicle outlines, errors against time, controls (see plotting)."""
         from .plotting import plot_result
