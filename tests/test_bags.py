@@ -1,9 +1,9 @@
 """ROS 2 bags in (``Reference.from_bag``) and MCAP recordings out (``Result.to_mcap``).
 
 The bags are written by ``rosbags`` itself, with both storage plugins, and hold a known
-motion: a circle (radius 2 m at 0.5 m/s, counterclockwise from the origin heading 0, as
-the built-in ``circle``) sampled at 20 Hz for 10 s, with stamps starting at a clock time
-(as a real bag's do). The recordings are read back with the ``mcap`` reader and the ROS 2
+motion: a circle (radius 2 m at 0.5 m/s, counterclockwise from the origin heading 2.5 rad,
+so that the heading passes pi) sampled at 20 Hz for 6 s, with stamps starting at a clock
+time (as a real bag's do). The recordings are read back with the ``mcap`` reader and the ROS 2
 decoder, as Foxglove reads them.
 """
 
@@ -24,7 +24,8 @@ from transverse import cli
 from transverse.errors import InputFileError, ParameterError, TransverseError
 
 TYPES = get_typestore(Stores.ROS2_HUMBLE)
-RADIUS, SPEED, RATE, DURATION = 2.0, 0.5, 20.0, 10.0
+RADIUS, SPEED, RATE, DURATION = 2.0, 0.5, 20.0, 6.0
+HEADING = 2.5  # rad at the start: the heading passes pi, where a quaternion's yaw wraps
 # a clock time with a fractional second, so that the shift to t = 0 is exercised
 START_NS = 1_700_000_000 * 10**9 + 123_456_789
 STORAGES = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
@@ -34,8 +35,9 @@ TYPE_NAMES = {"path": "nav_msgs/msg/Path", "odometry": "nav_msgs/msg/Odometry",
 
 def circle(t):
     """Pose and velocity of the circle at times t, (..., 3) each."""
-    th = SPEED / RADIUS * t
-    pose = np.stack([RADIUS * np.sin(th), RADIUS * (1 - np.cos(th)), th], axis=-1)
+    th = HEADING + SPEED / RADIUS * t
+    pose = np.stack([RADIUS * (np.sin(th) - np.sin(HEADING)),
+                     RADIUS * (np.cos(HEADING) - np.cos(th)), th], axis=-1)
     velocity = np.stack([SPEED * np.cos(th), SPEED * np.sin(th), np.full_like(t, SPEED / RADIUS)],
                         axis=-1)
     return pose, velocity
@@ -145,7 +147,7 @@ def test_bag_reads_back_the_motion(tmp_path, kind, storage):
     # Clean samples: the smoothing spline nearly interpolates, its error 2e-5 m at most
     # (near the ends, where the natural boundary condition bends it); 1e-4 leaves room.
     np.testing.assert_allclose(state.pose[:, :2], pose[:, :2], atol=1e-4)
-    # the heading is unwrapped: continuous over the 2.5 rad turned, not wrapped to (-pi, pi]
+    # the heading is unwrapped: continuous through pi, not wrapped to (-pi, pi]
     np.testing.assert_allclose(state.theta, pose[:, 2], atol=1e-4)
     # The velocity is the spline's derivative: within 1e-6 away from the ends, and within
     # 5e-3 m/s over the first and last second, where the boundary condition costs accuracy.
@@ -176,6 +178,7 @@ def test_bag_file_inside_the_folder_is_read(tmp_path):
     (file,) = bag.glob("*.mcap")
     ref = tv.Reference.from_bag(file, "/ref")
     np.testing.assert_allclose(ref.pose(5.0), circle(np.array(5.0))[0], atol=1e-4)
+    assert ref.pose(5.0)[2] > np.pi
 
 
 # --- the bad-input contract -------------------------------------------------------------------
@@ -357,7 +360,7 @@ def check_arrays(messages, values: np.ndarray, label: str) -> None:
 def line_run():
     """A unicycle on ``line`` for 2 s at 50 Hz, off the reference at the start."""
     ref = tv.Reference.builtin("line")
-    tracker, _ = tv.tracker_for_reference("unicycle", ref, 0.3, duration=2.0, rate=50)
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.3, rate=50)
     return tv.simulate(tracker, ref, [-0.4, 0.3, 0.4], 2.0, rate=50, midpoint=True)
 
 
@@ -412,7 +415,7 @@ def test_mcap_recording_holds_the_run(tmp_path, line_run):
 
 def test_mcap_batch_has_one_namespace_per_robot(tmp_path):
     ref = tv.Reference.builtin("circle")
-    tracker, _ = tv.tracker_for_reference("car", ref, 0.4, duration=1.0, rate=50)
+    tracker = tv.Tracker.for_vehicle("car", 0.4, rate=50)
     q0 = np.array([[-0.3, 0.2, 0.2, 0.0], [0.3, -0.2, -0.2, 0.0]])
     res = tv.simulate(tracker, ref, q0, 1.0, rate=50)
     res.to_mcap(tmp_path / "batch.mcap")
@@ -488,7 +491,7 @@ def test_cli_tracks_a_bag_and_records_mcap(tmp_path):
     bag = circle_bag(tmp_path / "run", "tf", "mcap")
     out = tmp_path / "out"
     status = cli.main(["track", "--vehicle", "unicycle", "--reference-bag", str(bag),
-                       "--topic", "/ref", "--frame", "base_link", "--duration", "3",
+                       "--topic", "/ref", "--frame", "base_link", "--duration", "2",
                        "--rate", "50", "--precision", "0.3", "--format", "mcap",
                        "--out", str(out)])
     assert status == 0
@@ -500,4 +503,4 @@ def test_cli_tracks_a_bag_and_records_mcap(tmp_path):
     np.testing.assert_allclose(traj[:, 9:12], ref.pose(traj[:, 0]), atol=1e-12)
     _, messages = read_mcap(out / "run.mcap")
     # ... and the recording holds every row of the trajectory
-    assert len(messages["/vehicle/pose"]) == len(traj) == 151
+    assert len(messages["/vehicle/pose"]) == len(traj) == 101

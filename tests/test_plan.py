@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from mcap.reader import make_reader
 
 from transverse import cli
 from transverse.errors import ParameterError
@@ -303,11 +304,18 @@ def plan_cli(*args) -> int:
 def test_cli_plan(tmp_path):
     # The one run through the installed entry point, in its own process.
     proc = subprocess.run([sys.executable, "-m", "transverse.cli", "plan", "--map",
-                           str(MAPS / "narrow-passage.json"), "--vehicle", "car", "--out",
-                           str(tmp_path)], capture_output=True, text=True, timeout=300)
+                           str(MAPS / "narrow-passage.json"), "--vehicle", "car", "--format",
+                           "mcap", "--out", str(tmp_path)], capture_output=True, text=True,
+                          timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert {p.name for p in tmp_path.iterdir()} == {"trajectory.csv", "metrics.json",
-                                                    "plan.png"}
+                                                    "plan.png", "run.mcap"}
+    # the recording has the map (tests/test_bags.py checks the rest of its channels)
+    with open(tmp_path / "run.mcap", "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    channels = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+    assert channels["/map"] == "nav_msgs/msg/OccupancyGrid"
+    assert channels["/vehicle/pose"] == "geometry_msgs/msg/PoseStamped"
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["collision_free"] and m["goal_reached"] and m["vehicle"]["type"] == "car"
     assert m["rate"] == 100  # the default control rate

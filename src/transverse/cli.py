@@ -201,6 +201,9 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--rate", type=float, default=100.0, metavar="HZ",
                       help="control rate of the sampled-data loop (default 100)")
     plan.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
+    plan.add_argument("--format", action="append", choices=["mcap"], default=[],
+                      help="mcap: also write run.mcap, a recording Foxglove opens (with the "
+                           "map)")
     _add_limits(plan, _DEFAULT_LIMITS)
 
     comp = sub.add_parser(
@@ -416,7 +419,7 @@ def _plan(args) -> int:
                   planner=args.planner, time_limit=positive(args.time_limit, "--time-limit"),
                   seed=args.seed, speed=positive(args.speed, "--speed"),
                   rate=positive(args.rate, "--rate"), **params)
-    written = result.write(args.out)
+    written = result.write(args.out, mcap="mcap" in args.format)
     m = result.metrics()
     print(f"{args.vehicle} on {world.name}: {m['time']:.1f} s, {m['length']:.2f} m driven "
           f"({m['plan_length']:.2f} m planned), {m['reversals']} reversals")

@@ -217,16 +217,27 @@ class PlanResult:
 
         return plot_plan(self, path, **kwargs)
 
-    def write(self, directory) -> list[Path]:
-        """``trajectory.csv``, ``metrics.json`` and ``plan.png``, all or none."""
+    def to_mcap(self, path) -> None:
+        """The run as a recording Foxglove opens (:meth:`Result.to_mcap`), with the map on
+        ``/map`` as an occupancy grid."""
+        from ..recording import write_mcap
+
+        write_mcap(self.run, path, world=self.map)
+
+    def write(self, directory, *, mcap: bool = False) -> list[Path]:
+        """``trajectory.csv``, ``metrics.json`` and ``plan.png`` (and ``run.mcap`` with
+        ``mcap``), all or none."""
         from ..report import strict_json, write_files
 
         metrics = self.metrics()
-        return write_files(directory, {
+        writers = {
             "trajectory.csv": self.to_csv,
             "metrics.json": lambda p: p.write_text(strict_json(metrics)),
             "plan.png": self.plot,
-        })
+        }
+        if mcap:
+            writers["run.mcap"] = self.to_mcap
+        return write_files(directory, writers)
 
 
 def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
