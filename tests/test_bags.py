@@ -247,6 +247,11 @@ def test_too_few_poses(tmp_path):
              _poses_bag(tmp_path / "few", _stamps(4)))
     _refused(InputFileError, r"topic /ref: 4 poses of the Path",
              _poses_bag(tmp_path / "few_path", _stamps(4), kind="path"))
+    # a topic recorded with no message at all
+    empty = write_bag(tmp_path / "empty", {"/ref": ("path", []), "/tf": ("tf", [])})
+    _refused(InputFileError, r"topic /ref: 0 poses of the Path", empty)
+    _refused(ParameterError, r"no transform to child frame 'base_link'; its child frames: "
+                             r"none", empty, "/tf", "base_link")
 
 
 def test_stamps_not_increasing(tmp_path):

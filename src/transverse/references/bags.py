@@ -98,15 +98,16 @@ def _read_topic(path: Path, topic: str | None, frame: str | None) -> tuple[str, 
         if frame is not None and msgtype != TF:
             raise ParameterError(f"{path}: frame {frame!r} applies only to a {TF} topic, and "
                                  f"topic {topic} is a {msgtype}")
-        if frame is None and msgtype == TF:
-            raise ParameterError(f"{path}: topic {topic} is a {TF}: choose a child frame "
-                                 f"(frame, --frame); {_frames_listing(reader, topic)}")
         connections = reader.topics[topic].connections
         raws = [(c.msgtype, raw) for c, _, raw in reader.messages(connections=connections)]
         if msgtype == PATH:
             # a planner publishes a new Path each time it replans: the last one is in force
             raws = raws[-1:]
-        return msgtype, [reader.deserialize(raw, kind) for kind, raw in raws]
+        messages = [reader.deserialize(raw, kind) for kind, raw in raws]
+    if frame is None and msgtype == TF:
+        raise ParameterError(f"{path}: topic {topic} is a {TF}: choose a child frame "
+                             f"(frame, --frame); its child frames: {_children(messages)}")
+    return msgtype, messages
 
 
 @contextmanager
@@ -152,13 +153,11 @@ def _listing(topics: dict[str, str | None]) -> str:
     return f"its pose topics: {show(poses)}; other topics: {show(others)}"
 
 
-def _frames_listing(reader, topic: str) -> str:
-    frames = set()
-    for connection, _, raw in reader.messages(connections=reader.topics[topic].connections):
-        message = reader.deserialize(raw, connection.msgtype)
-        frames.update(f"{tr.child_frame_id} (in {tr.header.frame_id})"
-                      for tr in message.transforms)
-    return f"its child frames: {', '.join(sorted(frames)) or 'none'}"
+def _children(messages) -> str:
+    """The child frames of a TF topic's messages, with their parents, for a message."""
+    frames = {f"{tr.child_frame_id} (in {tr.header.frame_id})"
+              for message in messages for tr in message.transforms}
+    return ", ".join(sorted(frames)) or "none"
 
 
 def _pose_sample(header, pose, frame_id: str | None = None) -> _Sample:
@@ -169,10 +168,9 @@ def _pose_sample(header, pose, frame_id: str | None = None) -> _Sample:
 
 
 def _path_samples(messages, frame, path, topic) -> list[_Sample]:
-    (message,) = messages
     # a pose with no frame of its own is in the Path's (nav2 leaves them empty)
     return [_pose_sample(p.header, p.pose, p.header.frame_id or message.header.frame_id)
-            for p in message.poses]
+            for message in messages for p in message.poses]
 
 
 def _odometry_samples(messages, frame, path, topic) -> list[_Sample]:
@@ -185,10 +183,8 @@ def _pose_stamped_samples(messages, frame, path, topic) -> list[_Sample]:
 
 def _tf_samples(messages, frame, path, topic) -> list[_Sample]:
     out = []
-    children = set()
     for message in messages:
         for tr in message.transforms:
-            children.add(f"{tr.child_frame_id} (in {tr.header.frame_id})")
             # tf2 names have no leading '/'; ROS 1 and some bridges wrote one
             if tr.child_frame_id.lstrip("/") != frame.lstrip("/"):
                 continue
@@ -198,7 +194,7 @@ def _tf_samples(messages, frame, path, topic) -> list[_Sample]:
                                (float(q.x), float(q.y), float(q.z), float(q.w))))
     if not out:
         raise ParameterError(f"{path}: topic {topic} has no transform to child frame "
-                             f"{frame!r}; its child frames: {', '.join(sorted(children))}")
+                             f"{frame!r}; its child frames: {_children(messages)}")
     return out
 
 
