@@ -2,7 +2,7 @@
 
 The bags are written by ``rosbags`` itself, with both storage plugins, and hold a known
 motion: a circle (radius 2 m at 0.5 m/s, counterclockwise from the origin heading 2.5 rad,
-so that the heading passes pi) sampled at 20 Hz for 6 s, with stamps starting at a clock
+so that the heading passes pi) sampled at 20 Hz for 4 s, with stamps starting at a clock
 time (as a real bag's do). The recordings are read back with the ``mcap`` reader and the ROS 2
 decoder, as Foxglove reads them.
 """
@@ -24,7 +24,7 @@ from transverse import cli
 from transverse.errors import InputFileError, ParameterError, TransverseError
 
 TYPES = get_typestore(Stores.ROS2_HUMBLE)
-RADIUS, SPEED, RATE, DURATION = 2.0, 0.5, 20.0, 6.0
+RADIUS, SPEED, RATE, DURATION = 2.0, 0.5, 20.0, 4.0
 HEADING = 2.5  # rad at the start: the heading passes pi, where a quaternion's yaw wraps
 # a clock time with a fractional second, so that the shift to t = 0 is exercised
 START_NS = 1_700_000_000 * 10**9 + 123_456_789
@@ -177,8 +177,8 @@ def test_bag_file_inside_the_folder_is_read(tmp_path):
     bag = circle_bag(tmp_path / "run", "odometry", "mcap")
     (file,) = bag.glob("*.mcap")
     ref = tv.Reference.from_bag(file, "/ref")
-    np.testing.assert_allclose(ref.pose(5.0), circle(np.array(5.0))[0], atol=1e-4)
-    assert ref.pose(5.0)[2] > np.pi
+    np.testing.assert_allclose(ref.pose(3.5), circle(np.array(3.5))[0], atol=1e-4)
+    assert ref.pose(3.5)[2] > np.pi
 
 
 # --- the bad-input contract -------------------------------------------------------------------
