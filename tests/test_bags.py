@@ -322,7 +322,7 @@ def read_mcap(path: Path) -> tuple[dict[str, str], dict[str, list]]:
     """{topic: schema name} and {topic: [(log time, decoded message), ...]} of a recording,
     read as Foxglove does: the mcap reader with the ROS 2 decoder, in log-time order."""
     with open(path, "rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
         assert reader.get_header().profile == "ros2"
         summary = reader.get_summary()
         schemas = {c.topic: summary.schemas[c.schema_id].name
@@ -374,6 +374,10 @@ def test_mcap_recording_holds_the_run(tmp_path, line_run):
     res.to_mcap(tmp_path / "run.mcap")
     schemas, messages = read_mcap(tmp_path / "run.mcap")
     assert schemas == {**SINGLE_TOPICS, **ROBOT_TOPICS}
+    with open(tmp_path / "run.mcap", "rb") as stream:
+        (metadata,) = make_reader(stream).iter_metadata()
+    assert metadata.name == "transverse"
+    assert metadata.metadata["vehicle"] == "unicycle" and metadata.metadata["robots"] == "1"
     stamps = np.round(res.t * 1e9).astype(np.int64)
     n = len(res.t)
     for topic, found in messages.items():

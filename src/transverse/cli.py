@@ -84,7 +84,8 @@ def _parser() -> argparse.ArgumentParser:
         "track", help="simulate a vehicle tracking a reference",
         description="Simulate a vehicle in the world frame tracking a reference with a "
                     "guaranteed position error after the transient; writes trajectory.csv, "
-                    "metrics.json and tracking.png (and tracking.gif with --animate).")
+                    "metrics.json and tracking.png (and tracking.gif with --animate, run.mcap "
+                    "with --format mcap).")
     track.add_argument("--vehicle", required=True,
                        choices=["unicycle", "car", "unicycle-trailers", "car-trailers"])
     track.add_argument("--trailers", type=int, default=None, metavar="N",
