@@ -329,7 +329,7 @@ def _track(args) -> int:
     options["funnel_rate"] = args.funnel_rate or None
     if args.first_tube is not None:
         options["first_tube"] = args.first_tube
-    if args.reference_bag is None and (args.topic or args.frame) is not None:
+    if args.reference_bag is None and (args.topic, args.frame) != (None, None):
         raise ParameterError("--topic and --frame apply to --reference-bag")
     reference = (Reference.builtin(args.reference) if args.reference
                  else Reference.from_csv(args.reference_file) if args.reference_file
