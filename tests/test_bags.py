@@ -463,7 +463,7 @@ def test_mcap_map_is_an_occupancy_grid(tmp_path, line_run):
     import shapely
 
     from transverse.planning.maps import Map
-    from transverse.recording import write_mcap
+    from transverse.mcap_recording import write_mcap
 
     world = Map((0.0, -1.0, 4.0, 1.0), [shapely.box(1.0, 0.0, 2.0, 0.5)], name="box")
     write_mcap(line_run, tmp_path / "plan.mcap", world=world)

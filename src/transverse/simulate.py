@@ -244,8 +244,8 @@ class Result:
     def to_mcap(self, path) -> None:
         """Write ``run.mcap``, a recording Foxglove opens: the poses, controls, errors, tube
         and frames of every sample as ROS 2 messages (channels in docs/formats.md; see
-        :func:`transverse.recording.write_mcap`)."""
-        from .recording import write_mcap
+        :func:`transverse.mcap_recording.write_mcap`)."""
+        from .mcap_recording import write_mcap
 
         write_mcap(self, path)
 

@@ -220,7 +220,7 @@ class PlanResult:
     def to_mcap(self, path) -> None:
         """The run as a recording Foxglove opens (:meth:`Result.to_mcap`), with the map on
         ``/map`` as an occupancy grid."""
-        from ..recording import write_mcap
+        from ..mcap_recording import write_mcap
 
         write_mcap(self.run, path, world=self.map)
 
