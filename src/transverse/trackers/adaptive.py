@@ -59,7 +59,7 @@ class SizeLaw:
 
     floor: float = 1e-3
     shrink_rate: float = 1.0
-    growth_rate: float = 2.0
+    growth_rate: float = 10.0
     authority: tuple[float, float] = (0.5, 0.9)
     lateral_tolerance: float = 0.02
     floor_periods: float = 2.0

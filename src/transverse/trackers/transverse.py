@@ -184,6 +184,8 @@ class TransverseTracker(Tracker):
         k = self.n_angles
         alpha, rho = state[..., :k], state[..., k]
         still, unit = self.adaptive_sizes(rho)
+        if np.ndim(rho) == 0:  # one robot: floats take the compiled law
+            still, unit = (tuple(map(float, still)), tuple(map(float, unit)))
         ff0, fb = self.split_sized(still, q, alpha, pose, twist)
         ff1, _ = self.split_sized(unit, q, alpha, pose, twist)
         g = ff1 - ff0
