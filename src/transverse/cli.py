@@ -4,15 +4,25 @@ stderr, exit 2."""
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import re
 import sys
 from pathlib import Path
 
 from . import __version__
+from ._validate import (
+    MAX_ANGLE,
+    MAX_COORDINATE,
+    MAX_RATE,
+    check_at_most,
+    check_precision,
+    check_steps,
+    parse_number,
+    parse_numbers,
+    positive,
+)
 from .errors import ParameterError, TransverseError
-from .report import check_output_folder
+from .report import prepare_output_folder, remove_empty
 
 #: the vehicle limits the commands take, as (flag, metavar, what it bounds), by the field of
 #: :class:`~transverse.vehicles.Limits` they set
@@ -35,7 +45,7 @@ def _add_limits(parser: argparse.ArgumentParser, defaults: str) -> None:
         "vehicle limits", f"replace the vehicle's default limits ({defaults}); the tracker "
                           f"keeps its commands within them")
     for field, (flag, metavar, what) in LIMIT_FLAGS.items():
-        group.add_argument(flag, dest=field, type=float, default=None, metavar=metavar,
+        group.add_argument(flag, dest=field, type=_number, default=None, metavar=metavar,
                            help=what)
 
 
@@ -74,7 +84,7 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--precision", type=_precision, default="auto", metavar="METRES|auto",
                       help="position error bound after the transient (default auto: the "
                            "smallest each vehicle can hold within its limits)")
-    demo.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+    demo.add_argument("--rate", type=_number, default=100.0, metavar="HZ",
                       help="control rate of the sampled-data loop (default 100)")
     demo.add_argument("--no-animation", action="store_true", help="skip the GIFs")
     _add_limits(demo, "each applies to the demo's vehicles it is a limit of; "
@@ -87,13 +97,13 @@ def _parser() -> argparse.ArgumentParser:
                     "metrics.json and tracking.png (and tracking.gif with --animate).")
     track.add_argument("--vehicle", required=True,
                        choices=["unicycle", "car", "unicycle-trailers", "car-trailers"])
-    track.add_argument("--trailers", type=int, default=None, metavar="N",
+    track.add_argument("--trailers", type=_integer, default=None, metavar="N",
                        help="number of trailers (trains; default: as many as --hitches)")
     track.add_argument("--hitches", default=None, metavar="d1,...,dN",
                        help="hitch lengths in metres (trains; default 0.6 each)")
     track.add_argument("--chart", default=None,
                        help="unicycle: se2 (default), local, global; car: local")
-    track.add_argument("--wheelbase", type=float, default=None, metavar="L",
+    track.add_argument("--wheelbase", type=_number, default=None, metavar="L",
                        help="car wheelbase in metres (default 0.5)")
     ref = track.add_mutually_exclusive_group(required=True)
     ref.add_argument("--reference", choices=BUILTIN_REFERENCES, metavar="NAME",
@@ -104,9 +114,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="position error bound after the transient; auto (default): the "
                             "smallest this vehicle can hold within its limits on this "
                             "reference; a smaller one is refused with the figures")
-    track.add_argument("--duration", type=float, default=None, metavar="S",
+    track.add_argument("--duration", type=_number, default=None, metavar="S",
                        help="seconds (default: the reference's length, or 30)")
-    track.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+    track.add_argument("--rate", type=_number, default=100.0, metavar="HZ",
                        help="control rate of the sampled-data loop, which the tracker is "
                             "designed for (default 100)")
     track.add_argument("--continuous", action="store_true",
@@ -121,32 +131,32 @@ def _parser() -> argparse.ArgumentParser:
     track.add_argument("--initial", default=None, metavar="CONFIG",
                        help="initial configuration x,y,theta[,steer] (default: off the "
                             "reference by (-0.4, 0.3) m and 0.4 rad)")
-    track.add_argument("--gain", type=float, default=1.0, help="error decay rate (default 1)")
-    track.add_argument("--heading-bound", type=float, default=None, metavar="RAD",
+    track.add_argument("--gain", type=_number, default=1.0, help="error decay rate (default 1)")
+    track.add_argument("--heading-bound", type=_number, default=None, metavar="RAD",
                        help="largest heading error in the tube (default pi/4)")
-    track.add_argument("--steer-bound", type=float, default=None, metavar="RAD",
+    track.add_argument("--steer-bound", type=_number, default=None, metavar="RAD",
                        help="car: the tube's steering-angle bound, a design parameter of "
                             "the tracker, not a vehicle limit (that is --max-steer); by "
                             "default the tracker chooses it, never beyond the vehicle's "
                             "max steer")
-    track.add_argument("--funnel-rate", type=float, default=0.5, metavar="PER_S",
+    track.add_argument("--funnel-rate", type=_number, default=0.5, metavar="PER_S",
                        help="chart trackers: the first tube fits the initial error and "
                             "shrinks to the precision at this rate; 0 for a fixed tube "
                             "(default 0.5)")
-    track.add_argument("--first-tube", type=float, default=None, metavar="FACTOR",
+    track.add_argument("--first-tube", type=_number, default=None, metavar="FACTOR",
                        help="chart trackers: the first tube is at least FACTOR times the "
                             "target one (default 1, or 3 for chains of n >= 5: trains)")
     track.add_argument("--physics", action="store_true",
                        help="drive a MuJoCo robot (motors of finite torque, tyre friction) "
                             "instead of the kinematic model; sampled-data at --rate "
                             "(--rate, default 100 Hz) over 1 kHz physics")
-    track.add_argument("--noise", type=float, default=0.0, metavar="METRES",
+    track.add_argument("--noise", type=_number, default=0.0, metavar="METRES",
                        help="--physics: position noise of the measured pose (default 0)")
-    track.add_argument("--delay", type=float, default=0.0, metavar="S",
+    track.add_argument("--delay", type=_number, default=0.0, metavar="S",
                        help="--physics: measurement delay, seconds (default 0)")
-    track.add_argument("--friction", type=float, default=1.0, metavar="SCALE",
+    track.add_argument("--friction", type=_number, default=1.0, metavar="SCALE",
                        help="--physics: scale of the nominal friction (default 1)")
-    track.add_argument("--transient", type=float, default=None, metavar="S",
+    track.add_argument("--transient", type=_number, default=None, metavar="S",
                        help="judge the error against the bound from this time on (default: "
                             "from the settling time, the time after which it stays within)")
     track.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
@@ -170,27 +180,27 @@ def _parser() -> argparse.ArgumentParser:
                       help="goal pose (default: the map's suggested goal)")
     plan.add_argument("--vehicle", default="unicycle",
                       choices=["unicycle", "car", "unicycle-trailers", "car-trailers"])
-    plan.add_argument("--trailers", type=int, default=None, metavar="N",
+    plan.add_argument("--trailers", type=_integer, default=None, metavar="N",
                       help="number of trailers (trains)")
     plan.add_argument("--hitches", default=None, metavar="d1,...,dN",
                       help="hitch lengths in metres (trains; default 0.6 each)")
-    plan.add_argument("--wheelbase", type=float, default=None, metavar="L",
+    plan.add_argument("--wheelbase", type=_number, default=None, metavar="L",
                       help="car wheelbase in metres (default 0.5)")
-    plan.add_argument("--precision", type=float, default=0.2, metavar="METRES",
+    plan.add_argument("--precision", type=_number, default=0.2, metavar="METRES",
                       help="tracking precision, also kept from the obstacles (default 0.2)")
-    plan.add_argument("--margin", type=float, default=0.1, metavar="METRES",
+    plan.add_argument("--margin", type=_number, default=0.1, metavar="METRES",
                       help="extra clearance from the obstacles (default 0.1)")
     plan.add_argument("--planner", default="rrtstar",
                       help="OMPL planner: rrtstar (default), bitstar, prmstar, rrtconnect")
-    plan.add_argument("--time-limit", type=float, default=0.3, metavar="S",
+    plan.add_argument("--time-limit", type=_number, default=0.3, metavar="S",
                       help="planning time budget in seconds (default 0.3)")
-    plan.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
-    plan.add_argument("--speed", type=float, default=1.0, metavar="M_PER_S",
+    plan.add_argument("--seed", type=_integer, default=0, help="planner seed (default 0)")
+    plan.add_argument("--speed", type=_number, default=1.0, metavar="M_PER_S",
                       help="top speed of the timed plan (default 1)")
     plan.add_argument("--heading", default="tangent", metavar="tangent|RAD",
                       help="heading of the plan while travelling: its tangent (default) or "
                            "a fixed angle in radians (the plan need not be admissible)")
-    plan.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+    plan.add_argument("--rate", type=_number, default=100.0, metavar="HZ",
                       help="control rate of the sampled-data loop (default 100)")
     plan.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
     _add_limits(plan, _DEFAULT_LIMITS)
@@ -208,14 +218,14 @@ def _parser() -> argparse.ArgumentParser:
                       help=f"subset of: {', '.join(CONTROLLERS)}")
     comp.add_argument("--scenarios", default=None, metavar="A,B,...",
                       help=f"subset of: {', '.join(s.name for s in SCENARIOS)}")
-    comp.add_argument("--precision", type=float, default=0.2, metavar="METRES",
+    comp.add_argument("--precision", type=_number, default=0.2, metavar="METRES",
                       help="the transverse trackers' precision and the bound every "
                            "controller is judged by (default 0.2)")
-    comp.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+    comp.add_argument("--rate", type=_number, default=100.0, metavar="HZ",
                       help="control rate of the common sampled-data loop (default 100)")
-    comp.add_argument("--duration", type=float, default=None, metavar="S",
+    comp.add_argument("--duration", type=_number, default=None, metavar="S",
                       help="seconds per run (default 20; 8 with --quick)")
-    comp.add_argument("--transient", type=float, default=None, metavar="S",
+    comp.add_argument("--transient", type=_number, default=None, metavar="S",
                       help="errors are measured after this time (default half the "
                            "duration; 5 with --quick)")
     _add_limits(comp, "every controller drives the same unicycle: the shipped MuJoCo "
@@ -241,6 +251,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "plan":
             return _plan(args)
     except TransverseError as err:
+        # the --out folders this command made, proved writable, hold nothing: take them back
+        remove_empty(getattr(args, "created_folders", []))
         print(f"transverse {args.command}: error: {err}", file=sys.stderr)
         return 2
     except BrokenPipeError:
@@ -276,15 +288,18 @@ def _attach_negative_lists(argv: list[str]) -> list[str]:
 
 
 def _demo(args) -> int:
-    from ._validate import positive
-    from .demo import DEMO_VEHICLES, run_demo
+    from .demo import DEMO_REFERENCES, DEMO_VEHICLES, run_demo
+    from .references import Reference
 
-    precision = (args.precision if args.precision == "auto"
-                 else positive(args.precision, "--precision"))
-    rate = positive(args.rate, "--rate")
+    precision = _precision_value(args.precision)
+    rate = _rate(args.rate)
+    for kind in DEMO_VEHICLES:
+        duration = Reference.builtin(DEMO_REFERENCES[kind]).duration or 20.0
+        check_steps(duration, rate, f"--rate {rate:g} Hz over the {kind}'s {duration:g} s")
     limits = _limit_values(args, DEMO_VEHICLES, "the demo's unicycle and car")
+    args.created_folders = []
     for kind in DEMO_VEHICLES:  # before the runs, so a bad --out fails at once
-        check_output_folder(Path(args.out) / kind)
+        args.created_folders[:0] = prepare_output_folder(Path(args.out) / kind)
     _, table = run_demo(args.out, precision=precision, rate=rate,
                         animate=not args.no_animation, progress=True, limits=limits)
     print(table)
@@ -293,13 +308,12 @@ def _demo(args) -> int:
 
 
 def _track(args) -> int:
-    from ._validate import positive
     from .references import Reference
     from .report import default_initial, summary_table, write_run
     from .simulate import simulate
     from .trackers import tracker_for_reference
+    from .vehicles import make_vehicle
 
-    check_output_folder(args.out)  # before the run, so a bad --out fails at once
     params = _vehicle_params(args)
     limits = _limit_values(args, [args.vehicle], f"--vehicle {args.vehicle}")
     if args.physics:
@@ -312,8 +326,7 @@ def _track(args) -> int:
         options["heading_bound"] = args.heading_bound
     if args.steer_bound is not None:
         options["steer_bound"] = args.steer_bound
-    if not args.funnel_rate >= 0:  # also refuses nan
-        raise ParameterError(f"--funnel-rate must be >= 0, got {args.funnel_rate}")
+    _check_track_options(args)
     options["funnel_rate"] = args.funnel_rate or None
     if args.first_tube is not None:
         options["first_tube"] = args.first_tube
@@ -322,9 +335,13 @@ def _track(args) -> int:
     duration = None if args.duration is None else positive(args.duration, "--duration")
     if duration is None and reference.duration is None:
         duration = 30.0
-    rate = positive(args.rate, "--rate")
-    precision = (args.precision if args.precision == "auto"
-                 else positive(args.precision, "--precision"))
+    rate = _rate(args.rate)
+    precision = _precision_value(args.precision)
+    _check_run_length(args, reference.duration if duration is None else duration, rate,
+                      transient)
+    initial = (None if args.initial is None
+               else _initial(args.initial, make_vehicle(args.vehicle, **params)))
+    args.created_folders = prepare_output_folder(args.out)  # before the run: fail at once
     try:
         tracker, _ = tracker_for_reference(
             args.vehicle, reference, precision, duration=duration, chart=args.chart,
@@ -337,10 +354,7 @@ def _track(args) -> int:
                                  "not --continuous")
         rate = None
     veh = tracker.vehicle
-    if args.initial is None:
-        q0 = default_initial(veh, reference.at(reference.t0).pose)
-    else:
-        q0 = _initial(args.initial, veh)
+    q0 = default_initial(veh, reference.at(reference.t0).pose) if initial is None else initial
     physical = {"noise": args.noise, "delay": args.delay, "friction": args.friction}
     if args.physics:
         from . import physics
@@ -367,10 +381,8 @@ def _track(args) -> int:
 
 
 def _plan(args) -> int:
-    from ._validate import positive
     from .planning import Map, plan
 
-    check_output_folder(args.out)
     world = Map.load(args.map)
     poses = {}
     for name in ("start", "goal"):
@@ -380,30 +392,15 @@ def _plan(args) -> int:
                 raise ParameterError(f"--{name} is needed: the map {args.map} suggests none")
             poses[name] = world.suggested[name]
             continue
-        try:
-            values = [float(v) for v in text.split(",")]
-        except ValueError:
-            raise ParameterError(f"--{name} must be x,y,theta, got {text!r}") from None
-        if len(values) != 3 or not all(math.isfinite(v) for v in values):
-            raise ParameterError(f"--{name} must be three finite numbers x,y,theta, "
-                                 f"got {text!r}")
-        poses[name] = values
+        poses[name] = _pose(text, f"--{name}")
     params = _vehicle_params(args)
     params.update(_limit_values(args, [args.vehicle], f"--vehicle {args.vehicle}"))
-    if not (args.margin >= 0 and math.isfinite(args.margin)):
-        raise ParameterError(f"--margin must be a length >= 0, got {args.margin}")
-    heading = args.heading
-    if heading != "tangent":
-        try:
-            heading = float(heading)
-        except ValueError:
-            raise ParameterError(f"--heading must be 'tangent' or an angle in radians, got "
-                                 f"{args.heading!r}") from None
+    heading = _check_plan_options(args, world)
+    args.created_folders = prepare_output_folder(args.out)  # before planning: fail at once
     result = plan(world, poses["start"], poses["goal"], args.vehicle, heading=heading,
-                  precision=positive(args.precision, "--precision"), margin=args.margin,
-                  planner=args.planner, time_limit=positive(args.time_limit, "--time-limit"),
-                  seed=args.seed, speed=positive(args.speed, "--speed"),
-                  rate=positive(args.rate, "--rate"), **params)
+                  precision=args.precision, margin=args.margin,
+                  planner=args.planner, time_limit=args.time_limit,
+                  seed=args.seed, speed=args.speed, rate=args.rate, **params)
     written = result.write(args.out)
     m = result.metrics()
     print(f"{args.vehicle} on {world.name}: {m['time']:.1f} s, {m['length']:.2f} m driven "
@@ -426,11 +423,9 @@ def _plan(args) -> int:
 
 
 def _compare(args) -> int:
-    from ._validate import positive
     from .compare import QUICK_SCENARIOS, compare
     from .vehicles import Unicycle
 
-    check_output_folder(args.out)
     given = _limit_values(args, ["unicycle"], "compare (every controller drives a unicycle)")
     limits = Unicycle.default_limits().replace(**given) if given else None
     names = {}
@@ -445,10 +440,14 @@ def _compare(args) -> int:
     duration = args.duration if args.duration is not None else (8.0 if args.quick else 20.0)
     transient = (args.transient if args.transient is not None
                  else (5.0 if args.quick else duration / 2))
-    result = compare(**names, precision=positive(args.precision, "--precision"),
-                     rate=positive(args.rate, "--rate"),
-                     duration=positive(duration, "--duration"),
-                     transient=positive(transient, "--transient"), limits=limits,
+    precision = check_precision(args.precision, "--precision")
+    rate = _rate(args.rate)
+    check_steps(positive(duration, "--duration"), rate,
+                f"--duration {duration:g} s at --rate {rate:g} Hz")
+    transient = positive(transient, "--transient")
+    args.created_folders = prepare_output_folder(args.out)  # before the 24 runs
+    result = compare(**names, precision=precision, rate=rate, duration=duration,
+                     transient=transient, limits=limits,
                      progress=lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
     written = result.write(args.out)
     print(result.to_markdown())
@@ -463,6 +462,7 @@ def _limit_values(args, kinds, what: str) -> dict[str, float]:
     Refused with the flag and its value named, before anything runs.
     """
     from .vehicles import VEHICLES, Limits
+    from .vehicles.limits import LIMIT_UNITS
 
     given = {}
     for field, (flag, _, _) in LIMIT_FLAGS.items():
@@ -480,6 +480,8 @@ def _limit_values(args, kinds, what: str) -> dict[str, float]:
             text = str(err)  # Limits names the field: say the flag the user typed
             raise ParameterError(flag + text[len(field):] if text.startswith(field)
                                  else f"{flag} {value:g}: {text}") from None
+        if field in LIMIT_CEILINGS:
+            check_at_most(value, LIMIT_CEILINGS[field], flag, LIMIT_UNITS[field], "")
         given[field] = value
     return given
 
@@ -510,21 +512,19 @@ def _precision(text: str):
     if text == "auto":
         return text
     try:
-        return float(text)
-    except ValueError:
+        return parse_number(text, "--precision")
+    except ParameterError:
         raise argparse.ArgumentTypeError(f"must be a length in metres or auto, got {text!r}"
                                          ) from None
 
 
 def _vehicle_params(args) -> dict:
     """--wheelbase, --trailers and --hitches as keyword arguments of the vehicle."""
-    from ._validate import positive
-
     params = {}
     if args.wheelbase is not None:
         if not args.vehicle.startswith("car"):
             raise ParameterError("--wheelbase applies to --vehicle car or car-trailers")
-        params["wheelbase"] = positive(args.wheelbase, "--wheelbase")
+        params["wheelbase"] = _length(args.wheelbase, "--wheelbase")
     params.update(_train(args))
     return params
 
@@ -538,18 +538,22 @@ def _train(args) -> dict:
                                  f"--vehicle {args.vehicle}")
         return {}
     hitches = None
+    most = MAX_TRAILERS[args.vehicle]
     if args.hitches is not None:
-        try:
-            hitches = [float(v) for v in args.hitches.split(",")]
-        except ValueError:
-            raise ParameterError(f"--hitches must be lengths d1,...,dN in metres, got "
-                                 f"{args.hitches!r}") from None
+        hitches = parse_numbers(args.hitches, "--hitches", "lengths d1,...,dN in metres")
         for i, d in enumerate(hitches, start=1):
-            if not d > 0 or d != d or d == float("inf"):
+            if not d > 0:
                 raise ParameterError(f"--hitches: d{i} = {d:g} must be a positive length")
+            _length(d, f"--hitches: d{i} =")
+        if len(hitches) > most:
+            raise ParameterError(f"--hitches gives {len(hitches)} trailers; a {args.vehicle} "
+                                 f"has at most {most}: {_TRAILERS_WHY}")
     if args.trailers is not None:
         if args.trailers < 1:
             raise ParameterError(f"--trailers must be at least 1, got {args.trailers}")
+        if args.trailers > most:
+            raise ParameterError(f"--trailers {args.trailers}: a {args.vehicle} has at most "
+                                 f"{most} trailers: {_TRAILERS_WHY}")
         if hitches is not None and len(hitches) != args.trailers:
             raise ParameterError(f"--trailers {args.trailers} but --hitches gives "
                                  f"{len(hitches)} lengths")
@@ -558,15 +562,166 @@ def _train(args) -> dict:
 
 
 def _initial(text: str, vehicle) -> list[float]:
+    """--initial: the vehicle's configuration, its positions and angles within the
+    ceilings."""
     names = ",".join(vehicle.config_names)
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise ParameterError(f"--initial must be numbers {names}, got {text!r}") from None
+    values = parse_numbers(text, "--initial", f"numbers {names}")
     if len(values) != vehicle.dim:
         raise ParameterError(f"--initial needs {vehicle.dim} values {names} for a "
                              f"{vehicle.kind}, got {len(values)}")
+    _check_coordinates(values, vehicle.config_names, "--initial")
     return values
+
+
+# --- the ranges each flag is checked against, before any work (docs/formats.md) ----------
+
+#: the shortest and longest wheelbase or hitch, m: a toy's centimetre to a road train's
+#: 100 m; outside, the chart's 1/L terms leave the range the tube's sizing is tuned for
+VEHICLE_LENGTHS = (1e-2, 1e2)
+#: the largest error decay rate, funnel rate and first-tube factor: beyond 1e3 (1/s, or
+#: times the precision) the sampled loop at any rate the tool runs cannot follow
+MAX_GAIN = 1e3
+#: the longest planning budget, s
+MAX_TIME_LIMIT = 3600.0
+#: ceilings of the --max-* limits: three times the speed of sound, 1000 g, and turn rates
+#: of 1000 rad/s (what the reference files may hold, transverse.references.files)
+LIMIT_CEILINGS = {"max_speed": 1e3, "max_accel": 1e4, "max_turn_rate": 1e3,
+                  "max_turn_accel": 1e5, "max_steer_rate": 1e3}
+
+
+def _stored_chain_dimension() -> int:
+    from .functions.chain import stored_coefficients
+
+    return max(stored_coefficients())
+
+
+#: the most trailers per train: its chain has n = N + 3 (unicycle) or N + 4 (car)
+#: dimensions, and transverse functions are stored up to n = 8
+MAX_TRAILERS = {"unicycle-trailers": _stored_chain_dimension() - 3,
+                "car-trailers": _stored_chain_dimension() - 4,
+                "unicycle": 0, "car": 0}
+_TRAILERS_WHY = (f"transverse functions are stored for chains up to n = "
+                 f"{_stored_chain_dimension()} (N + 3 for a unicycle, N + 4 for a car)")
+
+
+def _number(text: str) -> float:
+    """argparse type: a finite decimal number (strict: not 1_0, nan or inf)."""
+    try:
+        return parse_number(text, "value")
+    except ParameterError:
+        raise argparse.ArgumentTypeError(f"must be a finite decimal number, got {text!r}"
+                                         ) from None
+
+
+# A whole number as typed, short enough for int() (Python refuses 4300 digits and more).
+_INTEGER = re.compile(r"[+-]?\d{1,18}")
+
+
+def _integer(text: str) -> int:
+    """argparse type: a whole number (strict: not 1_0 or 1.5)."""
+    if not _INTEGER.fullmatch(text.strip()):
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}")
+    return int(text)
+
+
+def _precision_value(value):
+    """--precision: ``auto`` or a length in the range of check_precision."""
+    return value if value == "auto" else check_precision(value, "--precision")
+
+
+def _rate(value: float) -> float:
+    """--rate in (0, MAX_RATE] Hz."""
+    rate = positive(value, "--rate")
+    return check_at_most(rate, MAX_RATE, "--rate", "Hz", "a control period of 10 us")
+
+
+def _length(value: float, flag: str) -> float:
+    """A wheelbase or hitch length within VEHICLE_LENGTHS."""
+    low, high = VEHICLE_LENGTHS
+    value = positive(value, flag)
+    if not low <= value <= high:
+        raise ParameterError(f"{flag} {value:g} m is outside [{low:g}, {high:g}] m, the "
+                             f"lengths of the vehicles this tool models")
+    return value
+
+
+def _in_range(value: float | None, flag: str, low: float, high: float, unit: str) -> None:
+    """Refuse ``value`` (if given) outside [low, high], naming the flag and the range."""
+    if value is not None and not low <= value <= high:
+        raise ParameterError(f"{flag} {value:g} is outside [{low:g}, {high:g}] {unit}".strip())
+
+
+def _check_coordinates(values, names, flag: str) -> None:
+    """Positions within MAX_COORDINATE, angles (every other name) within MAX_ANGLE."""
+    for name, value in zip(names, values, strict=True):
+        if name in ("x", "y"):
+            check_at_most(value, MAX_COORDINATE, f"{flag}: {name} =", "m",
+                          "double precision keeps 1e-10 m there")
+        else:
+            check_at_most(value, MAX_ANGLE, f"{flag}: {name} =", "rad", "")
+
+
+def _pose(text: str, flag: str) -> list[float]:
+    """--start or --goal: x,y,theta within the ceilings."""
+    values = parse_numbers(text, flag, "x,y,theta", count=3)
+    _check_coordinates(values, ("x", "y", "theta"), flag)
+    return values
+
+
+def _check_track_options(args) -> None:
+    """track's gain, tube and --physics flags, each in its range."""
+    positive(args.gain, "--gain")
+    _in_range(args.gain, "--gain", 0, MAX_GAIN, "1/s")
+    _in_range(args.funnel_rate, "--funnel-rate", 0, MAX_GAIN, "1/s (>= 0)")
+    _in_range(args.first_tube, "--first-tube", -MAX_GAIN, MAX_GAIN, "")
+    _in_range(args.noise, "--noise", 0, MAX_COORDINATE, "m")
+    _in_range(args.delay, "--delay", 0, MAX_TIME_LIMIT, "s")
+    _in_range(args.friction, "--friction", 1e-3, MAX_GAIN, "times the nominal friction")
+
+
+def _check_run_length(args, duration: float | None, rate: float,
+                      transient: float | None) -> None:
+    """A run of at least one control step and at most MAX_CONTROL_STEPS (output rows of the
+    continuous loop), and a --transient within it."""
+    from .simulate import OUTPUT_RATE
+
+    if duration is None:
+        return
+    if args.continuous:
+        check_steps(duration, OUTPUT_RATE, f"--continuous over {duration:g} s (rows at "
+                                           f"{OUTPUT_RATE:g} Hz)")
+    else:
+        check_steps(duration, rate, f"{duration:g} s at --rate {rate:g} Hz")
+    if transient is not None and transient > duration:
+        raise ParameterError(f"--transient {transient:g} s is longer than the run "
+                             f"({duration:g} s)")
+    if args.delay and args.delay >= duration:
+        raise ParameterError(f"--delay {args.delay:g} s is not shorter than the run "
+                             f"({duration:g} s)")
+
+
+def _check_plan_options(args, world):
+    """plan's numbers, the precision and margin within the map's size; returns the
+    heading ('tangent' or radians)."""
+    xmin, ymin, xmax, ymax = world.bounds
+    side = min(xmax - xmin, ymax - ymin)
+    check_precision(args.precision, "--precision", min(side / 2, 1e3),
+                    f"at most half the map's smaller side, {side:g} m")
+    _in_range(args.margin, "--margin", 0, side / 2, "m (at most half the map's smaller side)")
+    positive(args.speed, "--speed")
+    _in_range(args.speed, "--speed", 0, LIMIT_CEILINGS["max_speed"], "m/s")
+    positive(args.time_limit, "--time-limit")
+    _in_range(args.time_limit, "--time-limit", 0, MAX_TIME_LIMIT, "s")
+    _rate(args.rate)
+    _in_range(args.seed, "--seed", 0, 2**31 - 1, "")
+    if args.heading == "tangent":
+        return "tangent"
+    try:
+        heading = parse_number(args.heading, "--heading")
+    except ParameterError:
+        raise ParameterError(f"--heading must be 'tangent' or an angle in radians, got "
+                             f"{args.heading!r}") from None
+    return check_at_most(heading, MAX_ANGLE, "--heading", "rad", "")
 
 
 if __name__ == "__main__":

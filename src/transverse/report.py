@@ -19,8 +19,8 @@ import numpy as np
 from .errors import InputFileError
 from .simulate import Result
 
-__all__ = ["check_output_folder", "default_initial", "json_ready", "strict_json",
-           "summary_table", "write_files", "write_run"]
+__all__ = ["check_output_folder", "default_initial", "json_ready", "prepare_output_folder",
+           "remove_empty", "strict_json", "summary_table", "write_files", "write_run"]
 
 
 def check_output_folder(directory) -> Path:
@@ -43,6 +43,43 @@ def check_output_folder(directory) -> Path:
     if not os.access(existing, os.W_OK | os.X_OK):
         raise InputFileError(f"output folder {directory}: {existing} is not writable")
     return directory
+
+
+def prepare_output_folder(directory) -> list[Path]:
+    """Prove that ``directory`` can take a run's files, before the run: create it (and its
+    missing parents) and a probe file in it, then remove the probe.
+
+    ``os.access`` is not proof: as root it passes on read-only file systems and on /proc.
+    Returns the folders created, innermost first, for :func:`remove_empty` to take back if
+    the command then fails.
+
+    Raises
+    ------
+    InputFileError
+        Naming the folder and the reason, if it cannot be created or written to.
+    """
+    directory = check_output_folder(directory)
+    created = [p for p in (directory, *directory.parents) if not p.exists()]
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".transverse-probe-", dir=directory)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        remove_empty(created)
+        raise InputFileError(f"output folder {directory} cannot be written to: "
+                             f"{exc.strerror or exc}") from None
+    return created
+
+
+def remove_empty(folders) -> None:
+    """Remove each of ``folders`` (innermost first) while it is empty: what
+    :func:`prepare_output_folder` created, once a command has failed."""
+    for folder in folders:
+        try:
+            Path(folder).rmdir()
+        except OSError:
+            break
 
 
 def default_initial(vehicle, ref_pose, offset=(-0.4, 0.3, 0.4)):

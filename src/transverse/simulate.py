@@ -24,7 +24,8 @@ from scipy.integrate import solve_ivp
 from tqdm import tqdm
 
 from ._validate import as_batch, positive
-from .errors import DomainError, NonFiniteError, ParameterError
+from ._validate import finite as finite_number
+from .errors import DomainError, NonFiniteError, ParameterError, ShapeError
 from .trackers import Tracker, TransverseTracker, reference_arrays
 
 __all__ = ["LIMIT_TOLERANCE", "Result", "TrackingErrors", "control_rates", "limit_checks",
@@ -364,15 +365,16 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
         the sample's time. Second order in the period: a car's tracker keeps to its
         continuous loop at 100 Hz. Costs two evaluations of the law per sample.
     """
-    from .references import Reference
-
-    if isinstance(reference, str):
-        reference = Reference.builtin(reference)
+    reference = _check_arguments(tracker, reference, rtol=rtol, atol=atol,
+                                 max_substep=max_substep)
     veh = tracker.vehicle
     q0 = as_batch(q0, veh.dim, "initial configuration q0")
     if q0.ndim > 2:
         raise ParameterError(f"q0 must be (dim,) or (N, dim), got shape {q0.shape}")
-    start = float(reference.t0 if t0 is None else t0)
+    if q0.size == 0:
+        raise ShapeError(f"q0 holds no configuration (shape {q0.shape}): give (dim,) or "
+                         f"(N, dim) with N >= 1")
+    start = finite_number(reference.t0 if t0 is None else t0, "t0")
     if duration is None:
         duration = (20.0 if reference.duration is None
                     else reference.t0 + reference.duration - start)
@@ -435,6 +437,24 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
                   commanded=commanded, wall_time=wall, control_time=control_time,
                   message="continuous closed loop" if rate is None
                   else f"sampled-data loop at {rate:g} Hz")
+
+
+def _check_arguments(tracker, reference, **tolerances):
+    """:func:`simulate`'s tracker, reference (a name becomes the built-in) and positive
+    tolerances, each refused by name before anything runs; returns the reference."""
+    from .references import Reference
+
+    if not isinstance(tracker, Tracker):
+        raise ParameterError(f"tracker must be a Tracker (Tracker.for_vehicle(...)), got "
+                             f"{tracker!r}")
+    if isinstance(reference, str):
+        reference = Reference.builtin(reference)
+    if not isinstance(reference, Reference):
+        raise ParameterError(f"reference must be a Reference or a built-in reference's "
+                             f"name, got {reference!r}")
+    for name, value in tolerances.items():
+        positive(value, name)
+    return reference
 
 
 def _run(tracker, reference, q0, alpha0, start, duration, rate, rtol, atol, max_substep,

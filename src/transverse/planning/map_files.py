@@ -29,6 +29,7 @@ from PIL import Image, UnidentifiedImageError
 from shapely import affinity
 from shapely.geometry.base import BaseGeometry
 
+from .._validate import MAX_ANGLE, MAX_COORDINATE
 from ..errors import InputFileError
 from .map_values import (
     CIRCUMSCRIBE,
@@ -47,6 +48,10 @@ _ROS_MODES = ("trinary", "scale", "raw")
 # Below this |yaw| the grid is taken as axis-aligned, so that cell edges land exactly on
 # origin + k * resolution rather than on a rotation's rounding of it.
 _YAW_TOL = 1e-12
+#: the range of a grid's cell size, m per cell: from a tenth of a millimetre (finer than
+#: any range sensor's map) to a kilometre; 1e-300 would make the grid vanish in rounding
+MIN_RESOLUTION = 1e-4
+MAX_RESOLUTION = 1e3
 
 
 def read_json(path: str | os.PathLike) -> dict:
@@ -182,10 +187,17 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True) -> di
     resolution = number(data["resolution"], "resolution", fail, strings=True)
     if resolution <= 0:
         fail(f"resolution must be > 0 metres per cell, got {data['resolution']!r}")
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+        fail(f"resolution {resolution:g} m per cell is outside [{MIN_RESOLUTION:g}, "
+             f"{MAX_RESOLUTION:g}] m")
     origin = data["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
         fail(f"origin must be [x, y, yaw], got {origin!r}")
     ox, oy, yaw = (number(v, "origin", fail, strings=True) for v in origin)
+    for name, v, ceiling in (("x", ox, MAX_COORDINATE), ("y", oy, MAX_COORDINATE),
+                             ("yaw", yaw, MAX_ANGLE)):
+        if abs(v) > ceiling:
+            fail(f"origin: {name} = {v:g} is beyond the ceiling |{name}| <= {ceiling:g}")
     negate = data["negate"]
     if negate not in (0, 1) or isinstance(negate, float):
         fail(f"negate must be 0 or 1, got {negate!r}")
@@ -218,6 +230,11 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True) -> di
 
     rows, cols = blocked.shape
     width, height = cols * resolution, rows * resolution
+    reach = max(abs(ox), abs(oy)) + math.hypot(width, height)
+    if reach > MAX_COORDINATE:
+        fail(f"the grid ({cols} x {rows} cells of {resolution:g} m from the origin "
+             f"({ox:g}, {oy:g})) reaches {reach:.3g} m, beyond the ceiling "
+             f"{MAX_COORDINATE:g} m")
     rotated = abs(yaw) > _YAW_TOL
     # Cell edges are computed once as offset + k * resolution, so neighbouring boxes
     # share bit-identical edges and the union merges them without slivers.
@@ -255,6 +272,8 @@ def _read_text(path: Path, fail: Callable[[str], NoReturn]) -> str:
         return path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         fail("file not found")
+    except IsADirectoryError:
+        fail("is a folder, not a map file")
     except UnicodeDecodeError:
         fail("not a text file (not UTF-8)")
     except OSError as exc:
@@ -304,6 +323,8 @@ def _read_levels(path: Path,
                  fail: Callable[[str], NoReturn]) -> tuple[np.ndarray, float, np.ndarray]:
     """Grey level of each pixel (mean of its colour channels), the full scale (255 or 65535),
     and whether each pixel is opaque; row 0 at the top."""
+    if path.is_dir():
+        fail(f"image {path} is a folder, not an image file")
     if not path.is_file():
         fail(f"image file {path} not found")
     try:

@@ -9,6 +9,8 @@ from typing import NoReturn
 
 import numpy as np
 
+from .._validate import MAX_ANGLE, MAX_COORDINATE
+
 __all__ = ["CIRCUMSCRIBE", "QUAD_SEGS", "SUGGESTED_KEYS", "Bounds", "Pose", "check_bounds",
            "check_pose", "is_number", "number", "numbers"]
 
@@ -22,6 +24,9 @@ QUAD_SEGS = 16
 CIRCUMSCRIBE = 1.0 / math.cos(math.pi / (4 * QUAD_SEGS))
 #: the poses a map may suggest
 SUGGESTED_KEYS = ("start", "goal")
+#: smallest side of a map, m: a hundredth of the smallest vehicle's footprint; a map this
+#: small holds no motion, and a side of 1e-300 m is a mistake (a resolution typed wrong)
+MIN_MAP_SIDE = 1e-3
 
 
 def is_number(value) -> bool:
@@ -56,10 +61,16 @@ def check_bounds(value, fail: Callable[[str], NoReturn]) -> Bounds:
     if isinstance(value, np.ndarray):
         value = value.tolist()
     xmin, ymin, xmax, ymax = numbers(value, 4, "bounds", "[xmin, ymin, xmax, ymax]", fail)
+    for v in (xmin, ymin, xmax, ymax):
+        if abs(v) > MAX_COORDINATE:
+            fail(f"bounds: {v:g} is beyond the ceiling |x|, |y| <= {MAX_COORDINATE:g} m")
     if xmin >= xmax:
         fail(f"bounds: xmin ({xmin:g}) must be < xmax ({xmax:g})")
     if ymin >= ymax:
         fail(f"bounds: ymin ({ymin:g}) must be < ymax ({ymax:g})")
+    if min(xmax - xmin, ymax - ymin) < MIN_MAP_SIDE:
+        fail(f"bounds: the map is {xmax - xmin:g} x {ymax - ymin:g} m, below the smallest "
+             f"side {MIN_MAP_SIDE:g} m")
     return (xmin, ymin, xmax, ymax)
 
 
@@ -67,4 +78,8 @@ def check_pose(value, key: str, fail: Callable[[str], NoReturn]) -> Pose:
     if isinstance(value, np.ndarray):
         value = value.tolist()
     x, y, theta = numbers(value, 3, key, "[x, y, theta]", fail)
+    for name, v, ceiling, unit in (("x", x, MAX_COORDINATE, "m"), ("y", y, MAX_COORDINATE, "m"),
+                                   ("theta", theta, MAX_ANGLE, "rad")):
+        if abs(v) > ceiling:
+            fail(f"{key}: {name} = {v:g} is beyond the ceiling |{name}| <= {ceiling:g} {unit}")
     return (x, y, theta)

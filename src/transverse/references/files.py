@@ -16,6 +16,7 @@ from typing import NoReturn
 import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline, make_smoothing_spline
 
+from .._validate import MAX_ANGLE, MAX_COORDINATE
 from ..errors import InputFileError, ParameterError, ShapeError
 from .state import Evaluator, ReferenceState
 
@@ -27,6 +28,26 @@ _CSV_HEADER = ",".join(_POSE_COLUMNS + _VELOCITY_COLUMNS)
 # make_smoothing_spline needs at least 5 points; a Hermite spline needs 2.
 _MIN_ROWS_WITH_VELOCITY = 2
 _MIN_ROWS_WITHOUT_VELOCITY = 5
+
+# What a reference file may hold (docs/formats.md, "Input ranges"): beyond these the
+# splines' fits lose their digits (scipy's GCV fails on x = 1e308) or the motion is faster
+# than any vehicle this tool models, so that nothing could follow it.
+#: largest |t|, s: Unix times (1.7e9 s) fit, with a double's 2e-6 s resolution
+MAX_TIME = 1e10
+#: smallest step between rows' times, s (1 MHz), and in rounding units of t, so that the
+#: differences the splines take keep at least three digits
+MIN_TIME_STEP = 1e-6
+MIN_TIME_STEP_ULPS = 1000
+#: fastest reference, m/s (three times the speed of sound), and fastest turn, rad/s
+MAX_REFERENCE_SPEED = 1e3
+MAX_REFERENCE_TURN_RATE = 1e3
+#: largest acceleration between rows, m/s^2 (1000 g), and turn acceleration, rad/s^2
+MAX_REFERENCE_ACCEL = 1e4
+MAX_REFERENCE_TURN_ACCEL = 1e5
+#: the ceiling on each column's values, with its unit
+_CEILINGS = {"t": (MAX_TIME, "s"), "x": (MAX_COORDINATE, "m"), "y": (MAX_COORDINATE, "m"),
+             "theta": (MAX_ANGLE, "rad"), "vx": (MAX_REFERENCE_SPEED, "m/s"),
+             "vy": (MAX_REFERENCE_SPEED, "m/s"), "omega": (MAX_REFERENCE_TURN_RATE, "rad/s")}
 
 
 def read_csv(path: Path) -> tuple[Evaluator, float, float]:
@@ -121,6 +142,8 @@ def _read_rows(path: Path) -> tuple[list[str], np.ndarray]:
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         fail("file not found")
+    except IsADirectoryError:
+        fail("is a folder, not a CSV file")
     except (OSError, UnicodeDecodeError) as exc:
         fail(f"cannot read the file ({exc})")
 
@@ -148,6 +171,10 @@ def _read_rows(path: Path) -> tuple[list[str], np.ndarray]:
                 fail(f"column {column!r}: {field.strip()!r} is not a number", number)
             if not math.isfinite(value):
                 fail(f"column {column!r}: {field.strip()!r} is not finite", number)
+            ceiling, unit = _CEILINGS[column]
+            if abs(value) > ceiling:
+                fail(f"column {column!r}: {field.strip()} is beyond the ceiling "
+                     f"|{column}| <= {ceiling:g} {unit}", number)
             row.append(value)
         rows.append(row)
 
@@ -168,7 +195,51 @@ def _read_rows(path: Path) -> tuple[list[str], np.ndarray]:
             "(t must be strictly increasing)",
             lines[1 + i][0],
         )
+    _check_motion(columns, data, [number for number, _ in lines[1:]], fail)
     return columns, data
+
+
+def _check_motion(columns: list[str], data: np.ndarray, line_numbers: list[int],
+                  fail: Callable[[str, int], NoReturn]) -> None:
+    """Refuse rows too close in time, a heading jump that unwrapping would fold away, and
+    a motion between rows faster than the ceilings (MAX_REFERENCE_*), naming the line."""
+    t = data[:, columns.index("t")]
+    dt = np.diff(t)
+    floor = np.maximum(MIN_TIME_STEP, MIN_TIME_STEP_ULPS * np.spacing(np.abs(t[1:])))
+    bad = np.flatnonzero(dt < floor)
+    if bad.size:
+        i = bad[0] + 1
+        fail(f"t = {t[i]:.17g} is only {dt[i - 1]:.3g} s after the previous row's: rows must "
+             f"be at least {floor[i - 1]:.3g} s apart", line_numbers[i])
+    theta = data[:, columns.index("theta")]
+    jump = np.abs(np.diff(theta))
+    # A jump beyond pi is read as a wrap of the heading (unwrapped), which is right only
+    # where the file's heading is wrapped, to (-pi, pi] or [0, 2 pi).
+    wrapped = (np.minimum(theta[1:], theta[:-1]) >= -np.pi - 1e-9) & (
+        np.maximum(theta[1:], theta[:-1]) <= 2 * np.pi + 1e-9)
+    bad = np.flatnonzero((jump > np.pi) & ~wrapped)
+    if bad.size:
+        i = bad[0] + 1
+        fail(f"theta jumps by {theta[i] - theta[i - 1]:.4g} rad from the previous row: "
+             f"more than pi, and not a wrap of (-pi, pi] or [0, 2 pi)", line_numbers[i])
+    position = data[:, [columns.index("x"), columns.index("y")]]
+    speed = np.hypot(*np.diff(position, axis=0).T) / dt
+    turn = np.abs(np.diff(np.unwrap(theta))) / dt
+    mid = (t[1:] + t[:-1]) / 2
+    checks = [(speed, MAX_REFERENCE_SPEED, "moves at", "m/s"),
+              (turn, MAX_REFERENCE_TURN_RATE, "turns at", "rad/s")]
+    if len(t) > 2:
+        between = np.diff(np.diff(position, axis=0) / dt[:, None], axis=0)
+        checks += [(np.hypot(*between.T) / np.diff(mid), MAX_REFERENCE_ACCEL,
+                    "accelerates at", "m/s^2"),
+                   (np.abs(np.diff(np.diff(np.unwrap(theta)) / dt)) / np.diff(mid),
+                    MAX_REFERENCE_TURN_ACCEL, "accelerates its turn at", "rad/s^2")]
+    for value, ceiling, verb, unit in checks:
+        bad = np.flatnonzero(value > ceiling)
+        if bad.size:
+            i = bad[0] + 1
+            fail(f"the reference {verb} {value[bad[0]]:.3g} {unit} from the previous row: "
+                 f"beyond the ceiling {ceiling:g} {unit}", line_numbers[i])
 
 
 def _check_columns(columns: list[str], fail: Callable[[str], NoReturn]) -> None:

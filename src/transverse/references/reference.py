@@ -250,6 +250,8 @@ class Reference:
             non-number or non-finite value, t not strictly increasing, or too few rows (2
             with velocity columns, 5 without).
         """
+        if not isinstance(path, str | os.PathLike):
+            raise ParameterError(f"path must be the path of a CSV file, got {path!r}")
         path = Path(path)
         evaluate, t0, t_end = read_csv(path)
         return cls(evaluate, name=path.stem, t0=t0, t_end=t_end)

@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 
 from .. import _components as comp
-from .._validate import positive
+from .._validate import check_precision, positive
 from ..errors import ParameterError
 from ..feedback.chain import ChainLaw, apply_exp_shift
 from ..functions.chain import ChainTransverseFunction, chain_transverse_function
@@ -140,7 +140,7 @@ class ChartTracker(TransverseTracker):
         self._design(rate, max_angle_step)
         self.chart = chart
         self.name = f"{vehicle.kind}-{chart.name}"
-        self.precision = positive(precision, "precision")
+        self.precision = check_precision(precision)
         self.gain = positive(gain, "gain")
         self.tube_fraction = check_fraction(tube_fraction)
         self.bounds = {"heading": angle_bound(heading_bound, "heading_bound")}

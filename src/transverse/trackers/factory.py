@@ -7,7 +7,7 @@ import inspect
 import numpy as np
 
 from ..errors import ParameterError
-from ..vehicles import Vehicle, make_vehicle
+from ..vehicles import CHARTS, Vehicle, make_vehicle, vehicle_parameters
 from .base import Tracker
 from .chart import ChartTracker
 from .feasibility import Feasibility
@@ -70,13 +70,11 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
     design: the feedback's share is scaled down where a limit would be broken, which
     keeps z' = s K z with s in (0, 1] (:meth:`TransverseTracker.bounded`).
     """
-    if isinstance(vehicle, str):
-        vehicle = make_vehicle(vehicle, **vehicle_params)
-    elif vehicle_params:
-        raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
-                             f"vehicle object; set them on the object")
-    if not isinstance(vehicle, Vehicle):
-        raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+    vehicle = _vehicle(vehicle, vehicle_params)
+    charts = CHARTS.get(vehicle.kind)
+    if chart is not None and charts is not None and chart not in charts:
+        raise ParameterError(f"unknown chart {chart!r} for a {vehicle.kind}; its charts are "
+                             f"{', '.join(charts)}")
     if chart is None and vehicle.kind == "unicycle":
         chart = "se2"
     if chart == "se2":
@@ -98,6 +96,29 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
 
 
 Tracker._factory = tracker_for_vehicle
+
+
+def _vehicle(vehicle, params: dict) -> Vehicle:
+    """The vehicle named (built with ``params``) or given; an option that is neither the
+    tracker's nor the vehicle's is refused by name, with both lists."""
+    if isinstance(vehicle, str):
+        from ..vehicles import VEHICLES
+
+        if vehicle in VEHICLES:
+            accepted = vehicle_parameters(vehicle)
+            unknown = sorted(set(params) - set(accepted))
+            if unknown:
+                raise ParameterError(
+                    f"unknown option {', '.join(unknown)}: the tracker's options are "
+                    f"{', '.join(_TRACKER_OPTIONS)}, a {vehicle}'s parameters "
+                    f"{', '.join(accepted)}")
+        return make_vehicle(vehicle, **params)
+    if params:
+        raise ParameterError(f"vehicle parameters {sorted(params)} given with a vehicle "
+                             f"object; set them on the object")
+    if not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+    return vehicle
 
 
 #: the tracker's own options (tracker_for_vehicle's keyword-only ones; the rest of the
@@ -134,11 +155,7 @@ def tracker_for_reference(vehicle: str | Vehicle, reference, precision: float | 
     (tracker, feasibility)
     """
     tracker_options = {k: options.pop(k) for k in list(options) if k in _TRACKER_OPTIONS}
-    if isinstance(vehicle, str):
-        vehicle = make_vehicle(vehicle, **options)
-    elif options:
-        raise ParameterError(f"vehicle parameters {sorted(options)} given with a vehicle "
-                             f"object; set them on the object")
+    vehicle = _vehicle(vehicle, options)
     probe = tracker_for_vehicle(vehicle, FALLBACK_PRECISION, **tracker_options)
     feas = probe.feasibility(reference, duration=duration, t0=t0)
     what = f"this {probe.vehicle.kind}"

@@ -20,7 +20,7 @@ import numpy as np
 import sympy as sp
 
 from .. import _components as comp
-from .._validate import positive
+from .._validate import check_precision, positive
 from ..functions.se2 import SE2TransverseFunction, se2_components, se2_time_derivative
 from ..functions.tube import Tube, TubeBounds, is_fixed, se2_radius
 from ..vehicles import Vehicle
@@ -145,7 +145,7 @@ class SE2Tracker(TransverseTracker):
         self.vehicle = vehicle
         self._design(rate, max_angle_step)
         self.name = "unicycle-se2"
-        self.precision = positive(precision, "precision")
+        self.precision = check_precision(precision)
         self.gain = positive(gain, "gain")
         self.tube_fraction = check_fraction(tube_fraction)
         self.heading_bound = angle_bound(heading_bound, "heading_bound")
