@@ -77,6 +77,11 @@ MAX_CONTROL_STEPS = 1e7
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 
 
+def is_decimal(text: str) -> bool:
+    """Whether ``text`` is a decimal number as a user types it (not ``1_0``, ``0x1``)."""
+    return _NUMBER.fullmatch(str(text).strip()) is not None
+
+
 def parse_number(text: str, name: str) -> float:
     """The finite decimal number ``text`` (strict: no ``1_0``, ``nan``, ``inf``).
 
@@ -94,7 +99,7 @@ def parse_number(text: str, name: str) -> float:
         a double (``1e400``).
     """
     stripped = str(text).strip()
-    if not _NUMBER.fullmatch(stripped):
+    if not is_decimal(stripped):
         raise ParameterError(f"{name} must be a finite decimal number, got {text!r}")
     value = float(stripped)
     if not math.isfinite(value):

@@ -337,8 +337,7 @@ def _track(args) -> int:
         duration = 30.0
     rate = _rate(args.rate)
     precision = _precision_value(args.precision)
-    _check_run_length(args, reference.duration if duration is None else duration, rate,
-                      transient)
+    _check_run_length(args, reference, duration, rate, transient)
     initial = (None if args.initial is None
                else _initial(args.initial, make_vehicle(args.vehicle, **params)))
     args.created_folders = prepare_output_folder(args.out)  # before the run: fail at once
@@ -349,28 +348,16 @@ def _track(args) -> int:
     except ParameterError as err:
         raise ParameterError(str(err).replace("precision must", "--precision must")) from None
     if args.continuous:
-        if args.midpoint or args.no_midpoint:
-            raise ParameterError("--midpoint and --no-midpoint apply to the sampled loop, "
-                                 "not --continuous")
         rate = None
     veh = tracker.vehicle
     q0 = default_initial(veh, reference.at(reference.t0).pose) if initial is None else initial
-    physical = {"noise": args.noise, "delay": args.delay, "friction": args.friction}
     if args.physics:
         from . import physics
 
-        if rate is None:
-            raise ParameterError("--physics runs a sampled loop: --continuous does not apply")
         result = physics.run(tracker, reference, duration=duration, rate=rate,
                              noise=args.noise,
                              measurement_delay=args.delay, friction=args.friction, q0=q0)
     else:
-        changed = [f"--{k}" for k, v in physical.items() if v != (1.0 if k == "friction"
-                                                                   else 0.0)]
-        if changed:
-            raise ParameterError(f"{', '.join(changed)} apply only with --physics")
-        if args.midpoint and args.no_midpoint:
-            raise ParameterError("--midpoint and --no-midpoint contradict each other")
         result = simulate(tracker, reference, q0, duration, rate=rate, progress=True,
                           midpoint=rate is not None and not args.no_midpoint)
     metrics = result.metrics(transient)
@@ -648,7 +635,8 @@ def _length(value: float, flag: str) -> float:
 def _in_range(value: float | None, flag: str, low: float, high: float, unit: str) -> None:
     """Refuse ``value`` (if given) outside [low, high], naming the flag and the range."""
     if value is not None and not low <= value <= high:
-        raise ParameterError(f"{flag} {value:g} is outside [{low:g}, {high:g}] {unit}".strip())
+        shown = value if isinstance(value, int) else f"{value:g}"
+        raise ParameterError(f"{flag} {shown} is outside [{low:g}, {high:g}] {unit}".strip())
 
 
 def _check_coordinates(values, names, flag: str) -> None:
@@ -669,7 +657,19 @@ def _pose(text: str, flag: str) -> list[float]:
 
 
 def _check_track_options(args) -> None:
-    """track's gain, tube and --physics flags, each in its range."""
+    """track's gain, tube and --physics flags, each in its range, and the loop's flags
+    against each other."""
+    if args.continuous and (args.midpoint or args.no_midpoint):
+        raise ParameterError("--midpoint and --no-midpoint apply to the sampled loop, "
+                             "not --continuous")
+    if args.midpoint and args.no_midpoint:
+        raise ParameterError("--midpoint and --no-midpoint contradict each other")
+    if args.physics and args.continuous:
+        raise ParameterError("--physics runs a sampled loop: --continuous does not apply")
+    physical = {"noise": args.noise, "delay": args.delay, "friction": args.friction}
+    changed = [f"--{k}" for k, v in physical.items() if v != (1.0 if k == "friction" else 0.0)]
+    if changed and not args.physics:
+        raise ParameterError(f"{', '.join(changed)} apply only with --physics")
     positive(args.gain, "--gain")
     _in_range(args.gain, "--gain", 0, MAX_GAIN, "1/s")
     _in_range(args.funnel_rate, "--funnel-rate", 0, MAX_GAIN, "1/s (>= 0)")
@@ -679,14 +679,17 @@ def _check_track_options(args) -> None:
     _in_range(args.friction, "--friction", 1e-3, MAX_GAIN, "times the nominal friction")
 
 
-def _check_run_length(args, duration: float | None, rate: float,
+def _check_run_length(args, reference, duration: float | None, rate: float,
                       transient: float | None) -> None:
-    """A run of at least one control step and at most MAX_CONTROL_STEPS (output rows of the
-    continuous loop), and a --transient within it."""
+    """A run within the reference, of at least one control step and at most
+    MAX_CONTROL_STEPS (output rows of the continuous loop), and a --transient within it."""
     from .simulate import OUTPUT_RATE
 
     if duration is None:
-        return
+        duration = reference.duration
+    elif reference.duration is not None and duration > reference.duration * (1 + 1e-12):
+        raise ParameterError(f"--duration {duration:g} s runs past the end of reference "
+                             f"{reference.name!r}, {reference.duration:g} s long")
     if args.continuous:
         check_steps(duration, OUTPUT_RATE, f"--continuous over {duration:g} s (rows at "
                                            f"{OUTPUT_RATE:g} Hz)")

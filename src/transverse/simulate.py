@@ -381,6 +381,10 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
     duration = positive(duration, "duration")
     if rate is not None:
         rate = positive(rate, "rate")
+        if duration * rate < 1:
+            raise ParameterError(f"rate {rate:g} Hz for {duration:g} s gives "
+                                 f"{duration * rate:.3g} control steps: a run needs at least "
+                                 f"one (duration * rate >= 1)")
         if duration * rate * max(1, q0.shape[0] if q0.ndim == 2 else 1) > MAX_SAMPLES:
             raise ParameterError(f"rate {rate:g} Hz for {duration:g} s is "
                                  f"{duration * rate:.3g} control steps per robot: more than "

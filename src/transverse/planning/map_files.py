@@ -212,7 +212,7 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True) -> di
     mode = data.get("mode", "trinary")
     if mode not in _ROS_MODES:
         fail(f"mode must be one of {', '.join(_ROS_MODES)}, got {mode!r}")
-    suggested = {key: check_pose(data[key], key, fail)
+    suggested = {key: check_pose(data[key], key, fail, strings=True)
                  for key in SUGGESTED_KEYS if key in data}
 
     # An absolute image path replaces the folder when joined.

@@ -9,7 +9,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from .._validate import MAX_ANGLE, MAX_COORDINATE
+from .._validate import MAX_ANGLE, MAX_COORDINATE, is_decimal
 
 __all__ = ["CIRCUMSCRIBE", "QUAD_SEGS", "SUGGESTED_KEYS", "Bounds", "Pose", "check_bounds",
            "check_pose", "is_number", "number", "numbers"]
@@ -36,12 +36,10 @@ def is_number(value) -> bool:
 
 def number(value, what: str, fail: Callable[[str], NoReturn], *,
             strings: bool = False) -> float:
-    if strings and isinstance(value, str):
+    if strings and isinstance(value, str) and is_decimal(value):
         # PyYAML (YAML 1.1) reads 5e-2 as a string; ROS's YAML parser reads it as a number.
-        try:
-            value = float(value)
-        except ValueError:
-            pass
+        # Only a decimal: float() would also take "1_0", "nan" and "inf".
+        value = float(value)
     if not is_number(value):
         fail(f"{what}: expected a number, got {value!r}")
     v = float(value)
@@ -51,10 +49,10 @@ def number(value, what: str, fail: Callable[[str], NoReturn], *,
 
 
 def numbers(value, count: int, what: str, form: str,
-             fail: Callable[[str], NoReturn]) -> list[float]:
+            fail: Callable[[str], NoReturn], *, strings: bool = False) -> list[float]:
     if not isinstance(value, list | tuple) or len(value) != count:
         fail(f"{what} must be {count} numbers {form}, got {value!r}")
-    return [number(v, what, fail) for v in value]
+    return [number(v, what, fail, strings=strings) for v in value]
 
 
 def check_bounds(value, fail: Callable[[str], NoReturn]) -> Bounds:
@@ -74,10 +72,13 @@ def check_bounds(value, fail: Callable[[str], NoReturn]) -> Bounds:
     return (xmin, ymin, xmax, ymax)
 
 
-def check_pose(value, key: str, fail: Callable[[str], NoReturn]) -> Pose:
+def check_pose(value, key: str, fail: Callable[[str], NoReturn], *,
+               strings: bool = False) -> Pose:
+    """A pose [x, y, theta] within the ceilings; ``strings``: a YAML file's, whose numbers
+    without a decimal point (1e-3) PyYAML leaves as strings."""
     if isinstance(value, np.ndarray):
         value = value.tolist()
-    x, y, theta = numbers(value, 3, key, "[x, y, theta]", fail)
+    x, y, theta = numbers(value, 3, key, "[x, y, theta]", fail, strings=strings)
     for name, v, ceiling, unit in (("x", x, MAX_COORDINATE, "m"), ("y", y, MAX_COORDINATE, "m"),
                                    ("theta", theta, MAX_ANGLE, "rad")):
         if abs(v) > ceiling:

@@ -16,7 +16,7 @@ from typing import NoReturn
 import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline, make_smoothing_spline
 
-from .._validate import MAX_ANGLE, MAX_COORDINATE
+from .._validate import MAX_ANGLE, MAX_COORDINATE, is_decimal
 from ..errors import InputFileError, ParameterError, ShapeError
 from .state import Evaluator, ReferenceState
 
@@ -171,6 +171,8 @@ def _read_rows(path: Path) -> tuple[list[str], np.ndarray]:
                 fail(f"column {column!r}: {field.strip()!r} is not a number", number)
             if not math.isfinite(value):
                 fail(f"column {column!r}: {field.strip()!r} is not finite", number)
+            if not is_decimal(field):  # float() also reads 1_0 as 10
+                fail(f"column {column!r}: {field.strip()!r} is not a decimal number", number)
             ceiling, unit = _CEILINGS[column]
             if abs(value) > ceiling:
                 fail(f"column {column!r}: {field.strip()} is beyond the ceiling "

@@ -154,20 +154,23 @@ def tracker_for_reference(vehicle: str | Vehicle, reference, precision: float | 
     -------
     (tracker, feasibility)
     """
+    from .._validate import check_precision
+
+    if isinstance(precision, str):
+        if precision != "auto":
+            raise ParameterError(f"precision must be a length in metres or 'auto', got "
+                                 f"{precision!r}")
+    else:
+        precision = check_precision(precision)
     tracker_options = {k: options.pop(k) for k in list(options) if k in _TRACKER_OPTIONS}
     vehicle = _vehicle(vehicle, options)
     probe = tracker_for_vehicle(vehicle, FALLBACK_PRECISION, **tracker_options)
     feas = probe.feasibility(reference, duration=duration, t0=t0)
     what = f"this {probe.vehicle.kind}"
-    if isinstance(precision, str):
-        if precision != "auto":
-            raise ParameterError(f"precision must be a length in metres or 'auto', got "
-                                 f"{precision!r}")
+    if precision == "auto":
         chosen = feas.auto() if np.isfinite(feas.required) else FALLBACK_PRECISION
     else:
-        from .._validate import positive
-
-        chosen = positive(precision, "precision")
+        chosen = precision
         feas.check(chosen, what)
     tracker = tracker_for_vehicle(vehicle, chosen, **tracker_options)
     tracker.feasibility_result = feas
