@@ -9,6 +9,8 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from ._validate import (
     MAX_ANGLE,
@@ -557,6 +559,7 @@ def _initial(text: str, vehicle) -> list[float]:
         raise ParameterError(f"--initial needs {vehicle.dim} values {names} for a "
                              f"{vehicle.kind}, got {len(values)}")
     _check_coordinates(values, vehicle.config_names, "--initial")
+    vehicle.check_domain(np.asarray(values), "--initial")  # a jack-knife, a steer at pi/2
     return values
 
 
@@ -634,9 +637,12 @@ def _length(value: float, flag: str) -> float:
 
 def _in_range(value: float | None, flag: str, low: float, high: float, unit: str) -> None:
     """Refuse ``value`` (if given) outside [low, high], naming the flag and the range."""
+    def shown(v):
+        return str(v) if isinstance(v, int) else f"{v:g}"
+
     if value is not None and not low <= value <= high:
-        shown = value if isinstance(value, int) else f"{value:g}"
-        raise ParameterError(f"{flag} {shown} is outside [{low:g}, {high:g}] {unit}".strip())
+        raise ParameterError(f"{flag} {shown(value)} is outside [{shown(low)}, {shown(high)}] "
+                             f"{unit}".strip())
 
 
 def _check_coordinates(values, names, flag: str) -> None:
@@ -673,7 +679,8 @@ def _check_track_options(args) -> None:
     positive(args.gain, "--gain")
     _in_range(args.gain, "--gain", 0, MAX_GAIN, "1/s")
     _in_range(args.funnel_rate, "--funnel-rate", 0, MAX_GAIN, "1/s (>= 0)")
-    _in_range(args.first_tube, "--first-tube", -MAX_GAIN, MAX_GAIN, "")
+    if args.first_tube is not None:  # its floor, 1, is the tracker's to state
+        check_at_most(args.first_tube, MAX_GAIN, "--first-tube", "times the target tube", "")
     _in_range(args.noise, "--noise", 0, MAX_COORDINATE, "m")
     _in_range(args.delay, "--delay", 0, MAX_TIME_LIMIT, "s")
     _in_range(args.friction, "--friction", 1e-3, MAX_GAIN, "times the nominal friction")
