@@ -11,16 +11,22 @@ import numpy as np
 from .errors import NonFiniteError, ParameterError, ShapeError
 
 
+def as_floats(value, name: str) -> np.ndarray:
+    """``value`` as a float array, or :class:`ShapeError` naming ``name`` (numpy's "could
+    not convert string to float" names nothing)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(f"{name} must be an array of numbers, got {value!r}") from None
+
+
 def as_batch(value, trailing: int, name: str) -> np.ndarray:
     """Return ``value`` as a float array whose last axis has length ``trailing``.
 
     Raises :class:`ShapeError` for a wrong trailing shape and :class:`NonFiniteError` for NaN
     or infinity, naming ``name`` and the offending value.
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be an array of numbers, got {value!r}") from None
+    arr = as_floats(value, name)
     if arr.ndim == 0 or arr.shape[-1] != trailing:
         raise ShapeError(
             f"{name} must have trailing dimension {trailing}, got shape {arr.shape}"

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validate import positive
+from ._validate import check_precision, check_steps, positive
 from .errors import ParameterError, TransverseError
 from .references import Reference
 from .report import default_initial
@@ -310,9 +310,10 @@ def compare(controllers: Sequence[str] | None = None,
         A run that stops (blow-up, leaving a chart's domain) is a row whose ``status`` is
         the error, not an exception: a failure is a result of the comparison.
     """
-    precision = positive(precision, "precision")
+    precision = check_precision(precision)
     rate = positive(rate, "rate")
     duration = positive(duration, "duration")
+    check_steps(duration, rate)
     transient = duration / 2 if transient is None else positive(transient, "transient")
     if transient >= duration:
         raise ParameterError(f"transient {transient:g} s must be shorter than the duration "

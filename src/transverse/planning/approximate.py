@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .._validate import positive
+from .._validate import check_precision, positive
 from ..errors import ParameterError, TransverseError
 from ..references import Reference
 from ..simulate import Result, simulate
@@ -293,7 +293,7 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
     elif vehicle_params:
         raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
                              f"vehicle object")
-    precision = positive(precision, "precision")
+    precision = check_precision(precision)
     speed = positive(speed, "speed")
     if not (margin >= 0 and math.isfinite(margin)):
         raise ParameterError(f"margin must be a non-negative length, got {margin!r}")

@@ -169,7 +169,7 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True) -> di
 
     text = _read_text(path, fail)
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_StrictLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = "" if mark is None else f"line {mark.line + 1} column {mark.column + 1}: "
@@ -258,6 +258,27 @@ def read_ros(path: str | os.PathLike, *, unknown_is_obstacle: bool = True) -> di
 
 
 # --- helpers ----------------------------------------------------------------------------------
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with decimal numbers only.
+
+    YAML 1.1 also reads ``1_0`` as 10, ``0x10`` as 16, ``010`` as 8 and ``1:30`` as 90; a
+    map file that says so is a mistake to name, not a number to guess. Those stay strings,
+    which :func:`~.map_values.number` refuses with the value.
+    """
+
+
+_INT, _FLOAT = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+_StrictLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag not in (_INT, _FLOAT)]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_StrictLoader.add_implicit_resolver(_INT, re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$"),
+                                    list("-+0123456789"))
+_StrictLoader.add_implicit_resolver(
+    _FLOAT, re.compile(r"^(?:[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
+                       r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+    list("-+0123456789."))
 
 
 def _kind(value) -> str:

@@ -140,6 +140,8 @@ class Map:
         InputFileError
             For any other extension, and for everything the two readers refuse.
         """
+        if not isinstance(path, str | os.PathLike):
+            raise ParameterError(f"path must be the path of a map file, got {path!r}")
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix == ".json":

@@ -16,7 +16,7 @@ from typing import NoReturn
 import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline, make_smoothing_spline
 
-from .._validate import MAX_ANGLE, MAX_COORDINATE, is_decimal
+from .._validate import MAX_ANGLE, MAX_COORDINATE, as_floats, is_decimal
 from ..errors import InputFileError, ParameterError, ShapeError
 from .state import Evaluator, ReferenceState
 
@@ -115,7 +115,7 @@ def write_csv(
     ParameterError
         If ``t`` is not strictly increasing.
     """
-    times = np.asarray(t, dtype=float)
+    times = as_floats(t, "t")
     if times.ndim != 1 or times.size == 0:
         raise ShapeError(f"t must be a non-empty 1-D array of times, got shape {times.shape}")
     if np.any(np.diff(times) <= 0):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import check_finite, positive
+from .._validate import as_floats, check_finite, positive
 from ..errors import ParameterError, ShapeError
 
 __all__ = ["TwistProfile", "smoothstep", "smoothstep_integral", "smoothstep_rate"]
@@ -51,7 +51,7 @@ class TwistProfile:
     """
 
     def __init__(self, segments, blend, start) -> None:
-        table = np.asarray(segments, dtype=float)
+        table = as_floats(segments, "segments")
         if table.ndim != 2 or table.shape[1] != 4 or len(table) == 0:
             raise ShapeError(
                 "segments must be a non-empty sequence of (duration, v_forward, v_lateral, "

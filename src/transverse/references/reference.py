@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validate import check_finite
+from .._validate import as_floats, check_finite
 from ..errors import ParameterError
 from .builtin import BUILTIN_REFERENCES, BUILTINS
 from .files import read_csv, write_csv
@@ -100,7 +100,7 @@ class Reference:
         return self.at(t).velocity
 
     def _checked_times(self, t) -> np.ndarray:
-        times = np.asarray(t, dtype=float)
+        times = as_floats(t, "time t")
         check_finite(times, "time t")
         ends = [abs(self.t0)] + ([] if self.t_end is None else [abs(self.t_end)])
         slack = 8.0 * np.finfo(float).eps * max(1.0, *ends)
