@@ -465,6 +465,9 @@ BAD_TRACK = {
     "no reference": (["--vehicle", "unicycle"], ["required"]),
     "two references": ([*UNI, "--reference-file", "r.csv"], ["not allowed"]),
     "unknown flag": ([*UNI, "--wheels", "4"], ["--wheels"]),
+    # a reference within the files' ceilings but faster than this vehicle
+    "reference faster than the vehicle": (["--vehicle", "unicycle", "--reference-file",
+                                           "fast.csv"], ["5 m/s", "max_speed 1.95"]),
 }
 
 
@@ -490,6 +493,8 @@ BAD_TRACK["max turn rate for a car"] = ([*CAR, "--max-turn-rate", "1"], ["--max-
 @pytest.mark.parametrize("case", BAD_TRACK)
 def test_track_refuses(tmp_path, monkeypatch, case):
     (tmp_path / "r.csv").write_text(csv_text())
+    (tmp_path / "fast.csv").write_text(csv_text([f"{k * 0.1:.1f},{0.5 * k:g},0,0"
+                                                 for k in range(10)]))
     monkeypatch.chdir(tmp_path)
     args, words = BAD_TRACK[case]
     check_cli_refuses(["track", *args], words, tmp_path / "out")
@@ -718,6 +723,18 @@ BAD_FACTORY = {
     "map bounds 1e308": (lambda: Map((0, 0, 1e308, 1)), ["bounds", "ceiling"]),
     "map bounds nan": (lambda: Map((0, 0, float("nan"), 1)), ["bounds"]),
     "map side 1e-300": (lambda: Map((0, 0, 1e-300, 1)), ["bounds", "smallest side"]),
+    "map path None": (lambda: Map.load(None), ["path", "None"]),
+    "reference at text": (lambda: CIRCLE.at("soon"), ["time t", "'soon'"]),
+    "reference at nan": (lambda: CIRCLE.at(float("nan")), ["time t"]),
+    "to_csv times text": (lambda: CIRCLE.to_csv("unwritten.csv", ["a"]), ["t", "['a']"]),
+    "body twist text": (lambda: tv.Reference.from_body_twist([["a", 1, 0, 0]]), ["segments"]),
+    "compare precision 1e-300": (lambda: tv.compare.compare(precision=1e-300),
+                                 ["precision 1e-300"]),
+    "compare zero steps": (lambda: tv.compare.compare(rate=0.01, duration=10),
+                           ["at least one"]),
+    "plan precision 1e-300": (lambda: tv.planning.plan(Map((0, 0, 10, 10)), (1, 1, 0),
+                                                       (9, 9, 0), precision=1e-300),
+                              ["precision 1e-300"]),
 }
 
 
