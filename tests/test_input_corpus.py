@@ -338,8 +338,7 @@ TEXT_CASES = [(command, flag, text) for command, (_, flags) in NUMERIC_FLAGS.ite
 @pytest.mark.parametrize(("command", "flag", "text"), TEXT_CASES)
 def test_a_numeric_flag_refuses_text_that_is_no_finite_number(tmp_path, command, flag, text):
     base, _ = NUMERIC_FLAGS[command]
-    words = [flag] if flag == "--precision" else [flag, repr(text)]
-    check_cli_refuses([command, *base, f"{flag}={text}"], words, tmp_path / "out")
+    check_cli_refuses([command, *base, f"{flag}={text}"], [flag, text], tmp_path / "out")
 
 
 @pytest.mark.parametrize(("command", "flag", "text"),
@@ -405,7 +404,7 @@ BAD_TRACK = {
                                    ["steer_bound"]),
     # charts
     "chart polar": ([*UNI, "--chart", "polar"], ["'polar'", "se2, local, global"]),
-    "chart se2 for a car": ([*CAR, "--chart", "se2"], ["'se2'", "local"]),
+    "chart se2 for a car": ([*CAR, "--chart", "se2"], ["se2", "unicycle, not a car"]),
     "chart polar for a car": ([*CAR, "--chart", "polar"], ["'polar'", "local"]),
     "chart empty": ([*UNI, "--chart", ""], ["''", "se2, local, global"]),
     # the vehicle's shape
@@ -558,6 +557,7 @@ BAD_PLAN = {
     "max speed 1e300": ([*PLAN, "--max-speed", "1e300"], ["--max-speed"]),
     "max steer for a unicycle": ([*PLAN, "--max-steer", "0.5"], ["--max-steer"]),
     "vehicle boat": ([*PLAN, "--vehicle", "boat"], ["boat"]),
+    "planner unknown": ([*PLAN, "--planner", "nope"], ["'nope'", "rrtstar"]),
     "no map": (["plan"], ["--map"]),
 }
 
@@ -693,7 +693,7 @@ BAD_FACTORY = {
                                        ["wheelbase", "vehicle object"]),
     "chart polar": (lambda: tv.Tracker.for_vehicle("unicycle", chart="polar"),
                     ["'polar'", "se2, local, global"]),
-    "chart se2 for a car": (lambda: tv.Tracker.for_vehicle("car", chart="se2"), ["'se2'"]),
+    "chart se2 for a car": (lambda: tv.Tracker.for_vehicle("car", chart="se2"), ["se2", "car"]),
     "precision 1e-300": (lambda: tv.Tracker.for_vehicle("unicycle", 1e-300),
                          ["precision 1e-300", "1e-06"]),
     "precision 1e308": (lambda: tv.Tracker.for_vehicle("unicycle", 1e308),

@@ -47,8 +47,8 @@ def _add_limits(parser: argparse.ArgumentParser, defaults: str) -> None:
         "vehicle limits", f"replace the vehicle's default limits ({defaults}); the tracker "
                           f"keeps its commands within them")
     for field, (flag, metavar, what) in LIMIT_FLAGS.items():
-        group.add_argument(flag, dest=field, type=_number, default=None, metavar=metavar,
-                           help=what)
+        group.add_argument(flag, dest=field, type=_limit_number, default=None,
+                           metavar=metavar, help=what)
 
 
 _DEFAULT_LIMITS = ("unicycle: the shipped MuJoCo robot's, 1.95 m/s, 9.75 rad/s, wheels "
@@ -372,6 +372,8 @@ def _track(args) -> int:
 def _plan(args) -> int:
     from .planning import Map, plan
 
+    params = _vehicle_params(args)  # the flags first, the map's file after
+    params.update(_limit_values(args, [args.vehicle], f"--vehicle {args.vehicle}"))
     world = Map.load(args.map)
     poses = {}
     for name in ("start", "goal"):
@@ -382,8 +384,6 @@ def _plan(args) -> int:
             poses[name] = world.suggested[name]
             continue
         poses[name] = _pose(text, f"--{name}")
-    params = _vehicle_params(args)
-    params.update(_limit_values(args, [args.vehicle], f"--vehicle {args.vehicle}"))
     heading = _check_plan_options(args, world)
     args.created_folders = prepare_output_folder(args.out)  # before planning: fail at once
     result = plan(world, poses["start"], poses["goal"], args.vehicle, heading=heading,
@@ -603,6 +603,17 @@ def _number(text: str) -> float:
                                          ) from None
 
 
+def _limit_number(text: str) -> float:
+    """argparse type of the --max-* flags: a decimal number, or nan or inf, which
+    :class:`~transverse.vehicles.Limits` then refuses with the limit's unit."""
+    if text.strip().lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        return float(text)
+    try:
+        return parse_number(text, "value")
+    except ParameterError:
+        raise argparse.ArgumentTypeError(f"invalid float value: {text!r}") from None
+
+
 # A whole number as typed, short enough for int() (Python refuses 4300 digits and more).
 _INTEGER = re.compile(r"[+-]?\d{1,18}")
 
@@ -657,7 +668,10 @@ def _check_coordinates(values, names, flag: str) -> None:
 
 def _pose(text: str, flag: str) -> list[float]:
     """--start or --goal: x,y,theta within the ceilings."""
-    values = parse_numbers(text, flag, "x,y,theta", count=3)
+    values = parse_numbers(text, flag, "three numbers x,y,theta")
+    if len(values) != 3:
+        raise ParameterError(f"{flag} must be three numbers x,y,theta, got {len(values)} in "
+                             f"{text!r}")
     _check_coordinates(values, ("x", "y", "theta"), flag)
     return values
 

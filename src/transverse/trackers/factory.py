@@ -72,7 +72,8 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
     """
     vehicle = _vehicle(vehicle, vehicle_params)
     charts = CHARTS.get(vehicle.kind)
-    if chart is not None and charts is not None and chart not in charts:
+    # (se2 for another vehicle has its own message below)
+    if chart not in (None, "se2") and charts is not None and chart not in charts:
         raise ParameterError(f"unknown chart {chart!r} for a {vehicle.kind}; its charts are "
                              f"{', '.join(charts)}")
     if chart is None and vehicle.kind == "unicycle":
