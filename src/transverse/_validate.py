@@ -67,8 +67,8 @@ MAX_COORDINATE = 1e6
 #: rad there, and an unwrapped heading of a day's spinning stays below it
 MAX_ANGLE = 1e6
 #: the precision range, m: below 1e-6 m the tube's dilations approach the rounding of the
-#: coordinates (and 1e-300 makes the tube's sizing loop forever); above 1e3 m the tube is
-#: wider than any map or reference the tool is meant for, and its sizing overflows
+#: coordinates (a run asked for 1e-300 m never ends); above 1e3 m the tube is wider than any
+#: map or reference the tool is meant for (1e308 m overflows in the tube's sizing)
 MIN_PRECISION = 1e-6
 MAX_PRECISION = 1e3
 #: the fastest control rate, Hz: a period of 10 us, beyond which no actuator is driven
@@ -149,8 +149,9 @@ def check_at_most(value: float, ceiling: float, name: str, unit: str, why: str) 
     """Return ``value`` unless |value| > ``ceiling``: then :class:`ParameterError` naming
     ``name``, the value and the ceiling with its reason ``why``."""
     if abs(value) > ceiling:
+        reason = f" ({why})" if why else ""
         raise ParameterError(f"{name} {value:g} {unit} is beyond the ceiling {ceiling:g} "
-                             f"{unit} ({why})".replace(" ()", ""))
+                             f"{unit}{reason}")
     return value
 
 
