@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validate import check_finite
+from .._validate import as_floats, check_finite
 from ..errors import ParameterError
 from .builtin import BUILTIN_REFERENCES, BUILTINS
 from .files import read_csv, write_csv
@@ -102,7 +102,7 @@ class Reference:
         return self.at(t).velocity
 
     def _checked_times(self, t) -> np.ndarray:
-        times = np.asarray(t, dtype=float)
+        times = as_floats(t, "time t")
         check_finite(times, "time t")
         ends = [abs(self.t0)] + ([] if self.t_end is None else [abs(self.t_end)])
         slack = 8.0 * np.finfo(float).eps * max(1.0, *ends)
@@ -252,6 +252,8 @@ class Reference:
             non-number or non-finite value, t not strictly increasing, or too few rows (2
             with velocity columns, 5 without).
         """
+        if not isinstance(path, str | os.PathLike):
+            raise ParameterError(f"path must be the path of a CSV file, got {path!r}")
         path = Path(path)
         evaluate, t0, t_end = read_csv(path)
         return cls(evaluate, name=path.stem, t0=t0, t_end=t_end)

@@ -7,7 +7,7 @@ import inspect
 import numpy as np
 
 from ..errors import ParameterError
-from ..vehicles import Vehicle, make_vehicle
+from ..vehicles import CHARTS, Vehicle, make_vehicle, vehicle_parameters
 from .adaptive import SizeLaw
 from .base import Tracker
 from .chart import ChartTracker
@@ -81,13 +81,12 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
     design: the feedback's share is scaled down where a limit would be broken, which
     keeps z' = s K z with s in (0, 1] (:meth:`TransverseTracker.bounded`).
     """
-    if isinstance(vehicle, str):
-        vehicle = make_vehicle(vehicle, **vehicle_params)
-    elif vehicle_params:
-        raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
-                             f"vehicle object; set them on the object")
-    if not isinstance(vehicle, Vehicle):
-        raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+    vehicle = _vehicle(vehicle, vehicle_params)
+    charts = CHARTS.get(vehicle.kind)
+    # (se2 for another vehicle has its own message below)
+    if chart not in (None, "se2") and charts is not None and chart not in charts:
+        raise ParameterError(f"unknown chart {chart!r} for a {vehicle.kind}; its charts are "
+                             f"{', '.join(charts)}")
     if chart is None and vehicle.kind == "unicycle":
         chart = "se2"
     if chart == "se2":
@@ -125,6 +124,29 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
 Tracker._factory = tracker_for_vehicle
 
 
+def _vehicle(vehicle, params: dict) -> Vehicle:
+    """The vehicle named (built with ``params``) or given; an option that is neither the
+    tracker's nor the vehicle's is refused by name, with both lists."""
+    if isinstance(vehicle, str):
+        from ..vehicles import VEHICLES
+
+        if vehicle in VEHICLES:
+            accepted = vehicle_parameters(vehicle)
+            unknown = sorted(set(params) - set(accepted))
+            if unknown:
+                raise ParameterError(
+                    f"unknown option {', '.join(unknown)}: the tracker's options are "
+                    f"{', '.join(_TRACKER_OPTIONS)}, a {vehicle}'s parameters "
+                    f"{', '.join(accepted)}")
+        return make_vehicle(vehicle, **params)
+    if params:
+        raise ParameterError(f"vehicle parameters {sorted(params)} given with a vehicle "
+                             f"object; set them on the object")
+    if not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+    return vehicle
+
+
 #: the tracker's own options (tracker_for_vehicle's keyword-only ones; the rest of the
 #: keywords are the vehicle's)
 _TRACKER_OPTIONS = tuple(name for name, p in inspect.signature(tracker_for_vehicle)
@@ -158,24 +180,23 @@ def tracker_for_reference(vehicle: str | Vehicle, reference, precision: float | 
     -------
     (tracker, feasibility)
     """
-    tracker_options = {k: options.pop(k) for k in list(options) if k in _TRACKER_OPTIONS}
-    if isinstance(vehicle, str):
-        vehicle = make_vehicle(vehicle, **options)
-    elif options:
-        raise ParameterError(f"vehicle parameters {sorted(options)} given with a vehicle "
-                             f"object; set them on the object")
-    probe = tracker_for_vehicle(vehicle, FALLBACK_PRECISION, **tracker_options)
-    feas = probe.feasibility(reference, duration=duration, t0=t0)
-    what = f"this {probe.vehicle.kind}"
+    from .._validate import check_precision
+
     if isinstance(precision, str):
         if precision != "auto":
             raise ParameterError(f"precision must be a length in metres or 'auto', got "
                                  f"{precision!r}")
+    else:
+        precision = check_precision(precision)
+    tracker_options = {k: options.pop(k) for k in list(options) if k in _TRACKER_OPTIONS}
+    vehicle = _vehicle(vehicle, options)
+    probe = tracker_for_vehicle(vehicle, FALLBACK_PRECISION, **tracker_options)
+    feas = probe.feasibility(reference, duration=duration, t0=t0)
+    what = f"this {probe.vehicle.kind}"
+    if precision == "auto":
         chosen = feas.auto() if np.isfinite(feas.required) else FALLBACK_PRECISION
     else:
-        from .._validate import positive
-
-        chosen = positive(precision, "precision")
+        chosen = precision
         feas.check(chosen, what)
     tracker = tracker_for_vehicle(vehicle, chosen, **tracker_options)
     tracker.feasibility_result = feas
