@@ -269,6 +269,43 @@ class Reference:
         """
         write_csv(path, t, self.at, self.name)
 
+    def offset(self, dx: float, dy: float) -> Reference:
+        """The frame carried at (dx, dy) in this reference's own frame: what to track to
+        follow it at a distance (``dx = -D``: D metres behind a walking person).
+
+        The offset frame keeps the heading theta; its point is p + R(theta) (dx, dy), so
+        its velocity is that of a point of a rigid body, v + omega x r with
+        r = R(theta) (dx, dy):
+
+            vx' = vx - omega r_y,   vy' = vy + omega r_x,   omega' = omega.
+
+        Parameters
+        ----------
+        dx, dy : float
+            Forward and leftward offsets in metres (finite).
+
+        Returns
+        -------
+        Reference
+            Defined on the same time range, named ``"NAME offset (dx, dy)"``.
+        """
+        from .builtin import _finite
+
+        dx, dy = _finite(dx, "dx"), _finite(dy, "dy")
+        inner = self._evaluate
+
+        def evaluate(t):
+            pose, velocity = inner(t)
+            c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+            rx, ry = c * dx - s * dy, s * dx + c * dy
+            omega = velocity[..., 2]
+            return (np.stack([pose[..., 0] + rx, pose[..., 1] + ry, pose[..., 2]], axis=-1),
+                    np.stack([velocity[..., 0] - omega * ry, velocity[..., 1] + omega * rx,
+                              omega], axis=-1))
+
+        return Reference(evaluate, name=f"{self.name} offset ({dx:g}, {dy:g})", t0=self.t0,
+                         t_end=self.t_end)
+
     def plot(self, t=None, ax=None):
         """Plot the path in the plane, with heading arrows at regular times.
 
