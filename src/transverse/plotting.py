@@ -93,11 +93,14 @@ def plot_result(result, path: str | os.PathLike | None = None, *, outlines: int 
         _draw_control(ax, result, i, name)
     if steer:
         _draw_steer(side[-1], result)
+    _mark_window_and_failure(plane, side, result)
     for ax in side[:-1]:
         ax.tick_params(labelbottom=False)
     side[-1].set_xlabel("t [s]")
     if title is None:
         title = f"{tr.name}, precision {tr.precision:g} m, {result.message}"
+        if getattr(result, "failure", None):
+            title += f": FAILED at t = {result.failure_time:.4g} s"
     fig.suptitle(title)
     if path is not None:
         fig.savefig(path, dpi=DPI, format="png")
@@ -422,6 +425,30 @@ def _draw_plane(ax, result, outlines: int) -> None:
     ax.set_ylabel("y [m]")
     own, _ = ax.get_legend_handles_labels()
     ax.legend(handles=own + handles, loc="best", fontsize="small")
+
+
+def _mark_window_and_failure(plane, side, result) -> None:
+    """The judged window's start on the position error (the transient fixed before the
+    run), and a failed run's failure: a red line on every time axis and a cross where the
+    tracked body was (the run's arrays end there)."""
+    window = getattr(result, "window_start", None)
+    if window is not None:
+        start, source = window()
+        if start <= result.t[-1]:
+            side[0].axvline(start, color="0.4", ls="-.", lw=1.0,
+                            label=f"judged from ({source})")
+            side[0].legend(loc="upper right", fontsize="small")
+    when = getattr(result, "failure_time", None)
+    if getattr(result, "failure", None) is None or when is None:
+        return
+    for ax in side:
+        ax.axvline(when, color="red", ls=":", lw=1.5,
+                   label="failure" if ax is side[0] else None)
+    side[0].legend(loc="upper right", fontsize="small")
+    end = result.tracked.reshape(len(result.t), -1, 3)[-1]
+    plane.plot(end[:, 0], end[:, 1], "x", color="red", ms=12, mew=2.5, zorder=10,
+               label=f"failure, t = {when:.4g} s")
+    plane.legend(loc="best", fontsize="small")
 
 
 def _draw_errors(pos_ax, head_ax, result) -> None:

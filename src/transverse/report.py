@@ -89,14 +89,16 @@ def write_files(directory, writers: dict[str, Callable[[Path], object]]) -> list
     """Write several files into ``directory`` all together or not at all.
 
     ``writers`` maps a file name to a function that writes that file at the path it is
-    given. They write into a temporary folder beside the destination; the files are moved
-    in only when every writer has succeeded. Existing files of the same names are replaced.
-    Returns the paths written.
+    given. They write into a temporary folder beside the destination's files (inside the
+    folder, so that a rename moves them); only when every writer has succeeded are they
+    moved in, each replacing a file of the same name. The move is undone if it fails part
+    way (the files it replaced are put back), and a folder the call created is removed
+    again: whatever fails, the folder is as it was. Returns the paths written.
 
     Raises
     ------
     InputFileError
-        If the folder cannot be created or written to.
+        If the folder cannot be created or written to, or a destination is a folder.
     """
     directory = check_output_folder(directory)
     created = [p for p in (directory, *directory.parents) if not p.exists()]
@@ -104,31 +106,58 @@ def write_files(directory, writers: dict[str, Callable[[Path], object]]) -> list
         directory.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=".transverse-", dir=directory))
     except OSError as exc:
+        _remove_created(created)
         raise InputFileError(f"cannot write to output folder {directory}: "
                              f"{exc.strerror or exc}") from None
     try:
-        try:
-            for name, write in writers.items():
-                write(tmp / name)
-        except BaseException as exc:
-            shutil.rmtree(tmp, ignore_errors=True)
-            for folder in created:  # innermost first: leave no empty folder behind
-                try:
-                    folder.rmdir()
-                except OSError:
-                    break
-            if isinstance(exc, OSError):
-                raise InputFileError(f"cannot write {directory}: {exc.strerror or exc}") \
-                    from None
-            raise
-        written = []
-        for name in writers:
-            target = directory / name
-            os.replace(tmp / name, target)
-            written.append(target)
-        return written
+        for name, write in writers.items():
+            write(tmp / name)
+        return _move_in(tmp, directory, list(writers))
+    except BaseException as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        _remove_created(created)
+        if isinstance(exc, OSError):
+            raise InputFileError(f"cannot write {directory}: {exc.strerror or exc}") \
+                from None
+        raise
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _move_in(tmp: Path, directory: Path, names: list[str]) -> list[Path]:
+    """Move the staged files ``names`` from ``tmp`` into ``directory``, all or none: the
+    files they replace are set aside first, and put back if any move fails."""
+    targets = [directory / name for name in names]
+    for target in targets:
+        if target.is_dir() and not target.is_symlink():
+            raise InputFileError(f"cannot write {target}: it is a folder")
+    aside = tmp / ".replaced"
+    aside.mkdir()
+    set_aside, moved = [], []
+    try:
+        for name, target in zip(names, targets, strict=True):
+            if target.exists() or target.is_symlink():
+                os.replace(target, aside / name)
+                set_aside.append(name)
+        for name, target in zip(names, targets, strict=True):
+            os.replace(tmp / name, target)
+            moved.append(target)
+    except OSError:
+        for target in moved:
+            target.unlink(missing_ok=True)
+        for name in set_aside:
+            os.replace(aside / name, directory / name)
+        raise
+    return targets
+
+
+def _remove_created(created: list[Path]) -> None:
+    """Remove the folders a failed write created, innermost first (only if empty)."""
+    for folder in created:
+        try:
+            folder.rmdir()
+        except OSError:
+            break
 
 
 def write_run(result: Result, directory, *, animate: bool = False, name: str = "tracking",
@@ -149,33 +178,50 @@ def write_run(result: Result, directory, *, animate: bool = False, name: str = "
 
 
 def summary_table(rows: Sequence[tuple[str, Result]], transient: float | None = None) -> str:
-    """One line per run: precision, eps, settling, errors after the transient, controls
-    against the limits, and whether the bound held.
+    """One line per run: precision, eps, the window judged, settling, errors in it,
+    controls, and whether the bound held.
 
-    ``transient`` (s) is the time from which each run is judged (default its settling
-    time); the last line says which it was.
+    ``transient`` (s) is the time from which each run is judged (default each run's own
+    window, fixed before it ran: the transient given to it, or the one predicted from its
+    gain and tube); the ``judged`` column shows the window, the last line says how it was
+    chosen.
     """
     width = max([22, *(len(label) for label, _ in rows)])
-    head = (f"{'run':<{width}} {'prec':>5} {'eps':>7} {'settle':>7} {'max err':>8} {'rms err':>8} "
-            f"{'max head':>8} {'max|u1|':>8} {'max|u2|':>8} {'holds':>5} {'wall':>6}")
+    head = (f"{'run':<{width}} {'prec':>5} {'eps':>7} {'judged':>13} {'settle':>7} "
+            f"{'max err':>8} {'rms err':>8} {'max head':>8} {'max|u1|':>8} {'max|u2|':>8} "
+            f"{'holds':>5} {'wall':>6}")
     lines = [head, "-" * len(head)]
     notes = []
+    sources = set()
+
+    def fixed(value, spec):
+        return "-" if value is None else format(value, spec)
+
     for label, res in rows:
         m = res.metrics(transient)
+        sources.add(m["transient_source"])
         c1, c2 = res.vehicle.control_names
         settle = "never" if m["settling_time"] is None else f"{m['settling_time']:.2f}"
+        t0, t1 = m["judged_window"]
+        judged = f"{t0 - res.t0:.1f}-{t1 - res.t0:.1f}"
+        eps = fixed(m["eps"], "7.4f")
         lines.append(
-            f"{label:<{width}} {m['precision']:5.2f} {m['eps']:7.4f} {settle:>7} "
-            f"{m['max_position_error']:8.4f} {m['rms_position_error']:8.4f} "
-            f"{m['max_heading_error']:8.3f} {m[f'max_abs_{c1}']:8.2f} {m[f'max_abs_{c2}']:8.2f} "
-            f"{'yes' if m['holds'] else 'NO':>5} {m['wall_time']:6.2f}")
+            f"{label:<{width}} {m['precision']:5.2f} {eps:>7} {judged:>13} {settle:>7} "
+            f"{fixed(m['max_position_error'], '8.4f'):>8} "
+            f"{fixed(m['rms_position_error'], '8.4f'):>8} "
+            f"{fixed(m['max_heading_error'], '8.3f'):>8} {m[f'max_abs_{c1}']:8.2f} "
+            f"{m[f'max_abs_{c2}']:8.2f} {'yes' if m['holds'] else 'NO':>5} "
+            f"{m['wall_time']:6.2f}")
         notes.append(f"{label}: limits {res.vehicle.limits.describe()}"
                      + ("" if m["status"] == "held"
                         else f"; {m['status'].upper()}: {m['status_reason']}"))
-    judged = ("from the settling time" if transient is None
-              else f"from t0 + {transient:g} s (--transient)")
-    lines.append(f"errors in m (heading in rad) after the transient, judged against the bound "
-                 f"{judged}; u1, u2 = (v, omega) or (v, steer_rate); wall = integration "
-                 f"seconds")
+    how = {"predicted": "the transient predicted from the gain, the tube's schedule and the "
+                        "initial error (docs/formats.md)",
+           "given": "the transient given (--transient)",
+           "half the run": "the second half of the run (no prediction for this tracker)"}
+    judged = "; ".join(how[s] for s in sorted(sources))
+    lines.append(f"errors in m (heading in rad) over the judged window, t - t0 in s, which "
+                 f"starts after {judged}; u1, u2 = (v, omega) or (v, steer_rate); wall = "
+                 f"integration seconds")
     lines += notes
     return "\n".join(lines)

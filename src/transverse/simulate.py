@@ -572,22 +572,25 @@ def _first_failure(sink, tracker, t, q, pose) -> int:
     if bad == n:
         return n
     sink.failure_time = float(t[bad])
-    advice = _advice(rate)
     if kind == "finite":
-        sink.error = NonFiniteError(f"the closed loop blew up at t = {t[bad]:.4g} s; the "
-                                    f"vehicle probably left the chart's domain ({advice})")
-        return bad
-    if kind == "model":
-        first = q[bad].reshape(-1, veh.dim)[veh.domain_violation(q[bad]).reshape(-1)][0]
-        where = ", ".join(f"{name} = {v:.3g}" for name, v in zip(veh.config_names, first,
-                                                                 strict=True))
-        sink.error = DomainError(f"the {veh.kind} left its model's domain at t = "
-                                 f"{t[bad]:.4g} s ({where}); {advice}")
+        fact = (f"the closed loop blew up at t = {t[bad]:.4g} s; the vehicle probably left "
+                f"the chart's domain")
+        sink.error = NonFiniteError(f"{fact} ({_advice(rate)})")
     else:
-        sink.error = DomainError(f"the {veh.kind} left the {tracker.name} chart's domain at "
-                                 f"t = {t[bad]:.4g} s (a heading error of pi/2 or more); "
-                                 f"{advice}, or use a global tracker")
-    return bad + 1
+        if kind == "model":
+            first = q[bad].reshape(-1, veh.dim)[veh.domain_violation(q[bad]).reshape(-1)][0]
+            where = ", ".join(f"{name} = {v:.3g}" for name, v in zip(veh.config_names, first,
+                                                                     strict=True))
+            fact = f"the {veh.kind} left its model's domain at t = {t[bad]:.4g} s ({where})"
+            advice = _advice(rate)
+        else:
+            fact = (f"the {veh.kind} left the {tracker.name} chart's domain at t = "
+                    f"{t[bad]:.4g} s (a heading error of pi/2 or more)")
+            advice = f"{_advice(rate)}, or use a global tracker"
+        sink.error = DomainError(f"{fact}; {advice}")
+    # what happened, without the advice: a command line names its own flags instead
+    sink.error.fact = fact
+    return bad if kind == "finite" else bad + 1
 
 
 def _advice(rate) -> str:
@@ -629,6 +632,7 @@ def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, pro
     commanded, _ = tracker.evaluate(t.reshape(shape), q, alpha, pose.reshape(*shape, 3),
                                     twist.reshape(*shape, 3))
     sink.take(t, q, alpha, veh.saturate(commanded), commanded, pose)
+    _end_line(bar, sink)
 
 
 def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep, progress,
@@ -672,4 +676,14 @@ def _sampled(tracker, reference, q0, alpha0, start, duration, rate, max_substep,
             bar.update(n - (1 if first == 0 else 0))
             if not sink.take(t, Q[:n], A[:n], W[:n], Wc[:n], pose):
                 break
+    _end_line(bar, sink)
     return spent / max(done, 1)
+
+
+def _end_line(bar, sink) -> None:
+    """After a failure, end the line a progress bar was shown on (tqdm clears it but
+    leaves the cursor there), so that the error that follows is on a line of its own."""
+    if sink.error is not None and not bar.disable and bar.last_print_t >= bar.start_t + \
+            bar.delay:
+        bar.fp.write("\n")
+        bar.fp.flush()

@@ -37,6 +37,7 @@ import numpy as np
 
 from .._validate import as_batch, positive
 from ..errors import DomainError, NonFiniteError, ParameterError, TransverseError
+from ..judge import predicted_transient
 from ..references import Reference
 from ..simulate import TrackingErrors, simulate
 from ..trackers import Tracker, reference_arrays
@@ -227,7 +228,8 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
         measured=rec["measured"], achieved=achieved, slip=slip, lateral_slip=lateral,
         saturated=robot.clamped(rec["ctrl"]) | robot.at_torque_limit(rec["force"]),
         slip_names=robot.slip_names, lateral_slip_names=robot.lateral_slip_names,
-        physics=settings)
+        physics=settings,
+        predicted_transient=predicted_transient(tracker, tracker.errors(q0, pose[0])[0]))
 
 
 def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, heading,
@@ -315,7 +317,10 @@ def _kinematic_check(tracker, reference, robot, q0, start, duration, rate) -> di
                              f"even on its kinematic model ({exc}); the robot cannot follow "
                              f"it") from None
     metrics = kin.metrics()
-    settled = kin.t[0] + metrics["transient_time"]
+    # the demand after the predicted transient, or over the second half of a run shorter
+    # than it (nothing judged: still, what it asks for matters)
+    settled = kin.t[0] + (metrics["transient_time"] if metrics["max_position_error"] is not
+                          None else (kin.t[-1] - kin.t[0]) / 2)
     after = kin.t >= settled
     peaks = {k: float(np.max(v)) for k, v in robot.demand(kin.q[after],
                                                           kin.commanded[after]).items()}
@@ -329,7 +334,8 @@ def _kinematic_check(tracker, reference, robot, q0, start, duration, rate) -> di
     # closer than where the transient ended (a short run from afar is still converging)
     error = np.asarray(kin.errors.position).reshape(len(kin.t), -1).max(axis=1)[after]
     bound = np.asarray(tracker.bound(kin.t[after]), dtype=float)
-    if (not metrics["holds"] and error[-1] > DEMAND_MARGIN * bound[-1]
+    if (not metrics["holds"] and metrics["max_position_error"] is not None
+            and error[-1] > DEMAND_MARGIN * bound[-1]
             and error[-1] >= error[0]):
         raise ParameterError(
             f"{beyond}within its limits its error reaches {metrics['max_position_error']:.3g} "

@@ -74,12 +74,14 @@ class PhysicsResult(Result):
         start = self.t[0] + out["transient_time"]
         after = self.t >= start
         out["saturated_fraction"] = float(np.mean(self.saturated.any(axis=1)))
+        judged = bool(after.any())  # False for a run that ended before its transient
         out["saturated_fraction_after_transient"] = float(
-            np.mean(self.saturated[after].any(axis=1)))
+            np.mean(self.saturated[after].any(axis=1))) if judged else None
         for name, values in (("slip", self.slip), ("lateral_slip", self.lateral_slip)):
             out[f"max_abs_{name}"] = float(np.abs(values).max())
             out[f"rms_{name}"] = float(np.sqrt(np.mean(values ** 2)))
-            out[f"max_abs_{name}_after_transient"] = float(np.abs(values[after]).max())
+            out[f"max_abs_{name}_after_transient"] = (float(np.abs(values[after]).max())
+                                                      if judged else None)
         out["real_time_factor"] = self.real_time_factor
         out["physics"] = dict(self.physics)
         return out
