@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .errors import ParameterError, TransverseError
+from .errors import DomainError, NonFiniteError, ParameterError, TransverseError
 from .report import check_output_folder
 
 #: the vehicle limits the commands take, as (flag, metavar, what it bounds), by the field of
@@ -148,7 +148,15 @@ def _parser() -> argparse.ArgumentParser:
                        help="--physics: scale of the nominal friction (default 1)")
     track.add_argument("--transient", type=float, default=None, metavar="S",
                        help="judge the error against the bound from this time on (default: "
-                            "from the settling time, the time after which it stays within)")
+                            "the transient predicted before the run from the gain, the "
+                            "tube's schedule and the initial error); exit 1 if not held")
+    track.add_argument("--record-rate", type=float, default=None, metavar="HZ",
+                       help="keep every k-th sample of the --rate loop in trajectory.csv "
+                            "(HZ = rate / k), the metrics still judged over every sample: "
+                            "long runs in bounded memory")
+    track.add_argument("--follow-distance", type=float, default=None, metavar="D",
+                       help="track the point D metres behind the reference's own frame "
+                            "(following a person) rather than the reference itself")
     track.add_argument("--out", default=".", metavar="DIR", help="output folder (default .)")
     track.add_argument("--animate", action="store_true", help="also write tracking.gif")
     _add_limits(track, _DEFAULT_LIMITS + "; with --physics the MuJoCo model's, which the "
@@ -285,11 +293,20 @@ def _demo(args) -> int:
     limits = _limit_values(args, DEMO_VEHICLES, "the demo's unicycle and car")
     for kind in DEMO_VEHICLES:  # before the runs, so a bad --out fails at once
         check_output_folder(Path(args.out) / kind)
-    _, table = run_demo(args.out, precision=precision, rate=rate,
-                        animate=not args.no_animation, progress=True, limits=limits)
+    runs, table = run_demo(args.out, precision=precision, rate=rate,
+                           animate=not args.no_animation, progress=True, limits=limits)
     print(table)
     print(f"files in {Path(args.out).resolve()}/{{unicycle,car}}/")
-    return 0
+    status = 0
+    for label, result in runs:
+        if result.failure is not None:
+            print(f"transverse demo: error: {label}: {result.failure.split(';')[0]}; try a "
+                  f"higher --rate or a larger --precision (files written for inspection)",
+                  file=sys.stderr)
+            status = 1
+        elif _judged(f"demo: {label}", result.metrics()):
+            status = 1
+    return status
 
 
 def _track(args) -> int:
@@ -319,6 +336,12 @@ def _track(args) -> int:
         options["first_tube"] = args.first_tube
     reference = (Reference.builtin(args.reference) if args.reference
                  else Reference.from_csv(args.reference_file))
+    if args.follow_distance is not None:
+        distance = args.follow_distance
+        if not (math.isfinite(distance) and distance >= 0):
+            raise ParameterError(f"--follow-distance must be a distance >= 0 in metres, got "
+                                 f"{distance}")
+        reference = reference.offset(-distance, 0.0)
     duration = None if args.duration is None else positive(args.duration, "--duration")
     if duration is None and reference.duration is None:
         duration = 30.0
@@ -331,6 +354,10 @@ def _track(args) -> int:
             gain=positive(args.gain, "--gain"), rate=rate, **options, **params)
     except ParameterError as err:
         raise ParameterError(str(err).replace("precision must", "--precision must")) from None
+    length = duration if duration is not None else reference.duration
+    if transient is not None and transient >= length:
+        raise ParameterError(f"--transient {transient:g} s must be shorter than the run "
+                             f"({length:g} s)")
     if args.continuous:
         if args.midpoint or args.no_midpoint:
             raise ParameterError("--midpoint and --no-midpoint apply to the sampled loop, "
@@ -342,6 +369,8 @@ def _track(args) -> int:
     else:
         q0 = _initial(args.initial, veh)
     physical = {"noise": args.noise, "delay": args.delay, "friction": args.friction}
+    every = _record_every(args.record_rate, rate, args.physics)
+    failure = None
     if args.physics:
         from . import physics
 
@@ -350,6 +379,7 @@ def _track(args) -> int:
         result = physics.run(tracker, reference, duration=duration, rate=rate,
                              noise=args.noise,
                              measurement_delay=args.delay, friction=args.friction, q0=q0)
+        result.transient = transient
     else:
         changed = [f"--{k}" for k, v in physical.items() if v != (1.0 if k == "friction"
                                                                    else 0.0)]
@@ -357,13 +387,65 @@ def _track(args) -> int:
             raise ParameterError(f"{', '.join(changed)} apply only with --physics")
         if args.midpoint and args.no_midpoint:
             raise ParameterError("--midpoint and --no-midpoint contradict each other")
-        result = simulate(tracker, reference, q0, duration, rate=rate, progress=True,
-                          midpoint=rate is not None and not args.no_midpoint)
-    metrics = result.metrics(transient)
+        try:
+            result = simulate(tracker, reference, q0, duration, rate=rate, progress=True,
+                              midpoint=rate is not None and not args.no_midpoint,
+                              transient=transient, record=every)
+        except (DomainError, NonFiniteError) as err:
+            if getattr(err, "result", None) is None:
+                raise
+            result, failure = err.result, err
+    metrics = result.metrics()
     written = write_run(result, args.out, animate=args.animate, metrics=metrics)
-    print(summary_table([(f"{veh.kind} ({tracker.name})", result)], transient=transient))
+    print(summary_table([(f"{veh.kind} ({tracker.name})", result)]))
     print("wrote " + ", ".join(str(p) for p in written))
-    return 0
+    if failure is not None:
+        hint = _track_hint(args, tracker)
+        print(f"transverse track: error: {failure.fact}; {hint} (files written for "
+              f"inspection)", file=sys.stderr)
+        return 1
+    return _judged("track", metrics)
+
+
+def _judged(command: str, metrics: dict) -> int:
+    """Exit status of a run that went to its end: 0 if its guarantee was met, else 1 with
+    the reason on stderr (its files are written)."""
+    if metrics["status"] == "held":
+        return 0
+    print(f"transverse {command}: the guarantee was not met ({metrics['status']}): "
+          f"{metrics['status_reason']} (files written for inspection)", file=sys.stderr)
+    return 1
+
+
+def _track_hint(args, tracker) -> str:
+    """What to try after a run left its domain, in flags ``track`` has."""
+    if args.continuous:
+        return "try a larger --precision, a smaller initial error (--initial) or a lower --gain"
+    tries = ["a higher --rate"]
+    if args.no_midpoint:
+        tries.append("the midpoint hold (without --no-midpoint)")
+    tries += ["a lower --gain", "a larger --precision", "a smaller initial error (--initial)"]
+    hint = "try " + ", ".join(tries[:-1]) + " or " + tries[-1]
+    if tracker.name.endswith("-local") and args.vehicle == "unicycle":
+        hint += ", or --chart se2 (global)"
+    return hint
+
+
+def _record_every(record_rate, rate, physics: bool) -> int | None:
+    """--record-rate HZ as every k-th sample of the --rate loop (None: every sample)."""
+    from ._validate import positive
+
+    if record_rate is None:
+        return None
+    record_rate = positive(record_rate, "--record-rate")
+    if physics or rate is None:
+        raise ParameterError("--record-rate applies to the kinematic sampled loop, not "
+                             + ("--physics" if physics else "--continuous"))
+    k = round(rate / record_rate)
+    if k < 1 or not math.isclose(k * record_rate, rate, rel_tol=1e-9):
+        raise ParameterError(f"--record-rate {record_rate:g} Hz must divide --rate "
+                             f"{rate:g} Hz a whole number of times")
+    return k
 
 
 def _plan(args) -> int:
@@ -399,11 +481,23 @@ def _plan(args) -> int:
         except ValueError:
             raise ParameterError(f"--heading must be 'tangent' or an angle in radians, got "
                                  f"{args.heading!r}") from None
-    result = plan(world, poses["start"], poses["goal"], args.vehicle, heading=heading,
-                  precision=positive(args.precision, "--precision"), margin=args.margin,
-                  planner=args.planner, time_limit=positive(args.time_limit, "--time-limit"),
-                  seed=args.seed, speed=positive(args.speed, "--speed"),
-                  rate=positive(args.rate, "--rate"), **params)
+    try:
+        result = plan(world, poses["start"], poses["goal"], args.vehicle, heading=heading,
+                      precision=positive(args.precision, "--precision"), margin=args.margin,
+                      planner=args.planner,
+                      time_limit=positive(args.time_limit, "--time-limit"),
+                      seed=args.seed, speed=positive(args.speed, "--speed"),
+                      rate=positive(args.rate, "--rate"), **params)
+    except (DomainError, NonFiniteError) as err:
+        if getattr(err, "result", None) is None:
+            raise
+        from .report import write_run
+
+        written = write_run(err.result, args.out, name="plan")
+        print("wrote " + ", ".join(str(p) for p in written))
+        print(f"transverse plan: error: {err.fact}; try a higher --rate, a lower --speed or "
+              f"a larger --precision (files written for inspection)", file=sys.stderr)
+        return 1
     written = result.write(args.out)
     m = result.metrics()
     print(f"{args.vehicle} on {world.name}: {m['time']:.1f} s, {m['length']:.2f} m driven "
@@ -417,10 +511,10 @@ def _plan(args) -> int:
     print(f"  plan {t['plan']:.2f} s + integration {t['integrate']:.2f} s + check "
           f"{t['verify']:.2f} s = {t['total']:.2f} s")
     print("wrote " + ", ".join(str(p) for p in written))
-    if not (m["collision_free"] and m["goal_reached"]):
-        what = "is NOT collision-free" if not m["collision_free"] else "misses the goal"
-        print(f"transverse plan: the motion {what} (files written for inspection); try a "
-              f"higher --rate, a lower --speed or a larger --margin", file=sys.stderr)
+    if m["status"] != "held":
+        print(f"transverse plan: the guarantee was not met: {m['status_reason']} (files "
+              f"written for inspection); try a higher --rate, a lower --speed or a larger "
+              f"--margin", file=sys.stderr)
         return 1
     return 0
 

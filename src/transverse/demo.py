@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from .errors import ParameterError
+from .errors import DomainError, NonFiniteError, ParameterError
 from .references import Reference
 from .report import default_initial, summary_table, write_run
 from .simulate import Result, simulate
@@ -56,6 +56,8 @@ def run_demo(out: str | Path = "transverse-demo", *, precision: float | str = "a
     Returns
     -------
     runs : list of (label, Result)
+        A run that failed part way is its Result up to the failure (``failure`` set;
+        metrics' status ``"failed"``), written like the others.
     table : str
         The summary table printed by the command.
     """
@@ -72,9 +74,14 @@ def run_demo(out: str | Path = "transverse-demo", *, precision: float | str = "a
         own = {k: v for k, v in limits.items() if k in VEHICLES[kind].limit_names}
         tracker, _ = tracker_for_reference(kind, reference, precision, rate=rate, **own)
         q0 = default_initial(tracker.vehicle, reference.at(reference.t0).pose)
-        runs.append((f"{kind} ({tracker.name}) on {DEMO_REFERENCES[kind]}",
-                     simulate(tracker, reference, q0, rate=rate, progress=progress,
-                              midpoint=True)))
+        try:
+            result = simulate(tracker, reference, q0, rate=rate, progress=progress,
+                              midpoint=True)
+        except (DomainError, NonFiniteError) as err:
+            if getattr(err, "result", None) is None:
+                raise
+            result = err.result  # the run up to its failure: written, marked failed
+        runs.append((f"{kind} ({tracker.name}) on {DEMO_REFERENCES[kind]}", result))
     for (_, res), kind in zip(runs, DEMO_VEHICLES, strict=True):
         write_run(res, Path(out) / kind, animate=animate)
     return runs, summary_table(runs)

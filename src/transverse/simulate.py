@@ -544,7 +544,7 @@ class _Sink:
                       tracked=tr.vehicle.tracked_pose(q), tracker=tr, rate=rate,
                       commanded=commanded, wall_time=wall, control_time=control_time,
                       message=message, failure=None if self.error is None
-                      else str(self.error), failure_time=self.failure_time,
+                      else self.error.fact, failure_time=self.failure_time,
                       record=self.every, streamed_to=self.stream, start_time=start,
                       _figures=self.figures)
 

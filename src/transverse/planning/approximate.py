@@ -204,6 +204,8 @@ class PlanResult:
             "max_error_after_transient": error,
             "transient": PLAN_TRANSIENT,
             "held": error <= tr.precision,
+            **dict(zip(("status", "status_reason"), _status(
+                error, tr.precision, ver.collision_free, goal_err), strict=True)),
             "attempts": list(self.attempts),
         }
 
@@ -368,9 +370,13 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
         if error <= precision and deviation <= precision + margin:
             break
     if kept is None:
-        raise type(failure)(f"tracking the plan failed at every speed from "
-                            f"{attempts[0]['speed']:.3g} down to {top:.3g} m/s; at the last: "
-                            f"{failure}") from None
+        error = type(failure)(f"tracking the plan failed at every speed from "
+                              f"{attempts[0]['speed']:.3g} down to {top:.3g} m/s; at the "
+                              f"last: {failure}")
+        # the last run up to its failure, for the evidence (simulate's error carries it)
+        error.result = getattr(failure, "result", None)
+        error.fact = getattr(failure, "fact", str(failure))
+        raise error from None
     reference, _, top, run = kept
     integrated = time.perf_counter()
     verification = verify_motion(vehicle, run.t, run.q, world.union, world.bounds,
@@ -380,6 +386,21 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
                "verify": done - integrated, "total": done - tic}
     return PlanResult(world, start, goal, radius, float(margin), geometric, path, reference,
                       run, verification, timings, route=route, speed=top, attempts=attempts)
+
+
+def _status(error: float, precision: float, collision_free: bool, goal_error: float
+            ) -> tuple[str, str | None]:
+    """("held" | "not held", the reason): the plan's guarantee is its tracking error
+    within the precision after PLAN_TRANSIENT (a window fixed before the run), a motion
+    clear of the raw obstacles and the goal reached within the precision."""
+    if not collision_free:
+        return "not held", "the motion is not collision-free"
+    if error > precision:
+        return "not held", (f"tracking error {error:.4g} m after t0 + {PLAN_TRANSIENT:g} s "
+                            f"is above the precision {precision:g} m")
+    if goal_error > precision:
+        return "not held", f"the goal is missed by {goal_error:.4g} m"
+    return "held", None
 
 
 def _track(vehicle, precision, rate, reference, q0) -> Result:
@@ -395,7 +416,10 @@ def _track(vehicle, precision, rate, reference, q0) -> Result:
         return simulate(tracker, reference, q0, rate=rate, midpoint=rate is not None,
                         alpha0=alpha0)
     except TransverseError as err:
-        raise type(err)(f"tracking the plan failed: {err}") from None
+        error = type(err)(f"tracking the plan failed: {err}")
+        error.result = getattr(err, "result", None)
+        error.fact = f"tracking the plan failed: {getattr(err, 'fact', err)}"
+        raise error from None
 
 
 def _judge(run: Result, plan_line) -> tuple[float, float]:
