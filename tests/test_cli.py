@@ -100,8 +100,11 @@ def wrap(angle):
 
 
 def check_metrics_match_csv(metrics: dict, traj: dict) -> None:
-    """The after-transient figures of metrics.json are those of the rows in the CSV."""
+    """The after-transient figures of metrics.json are those of the rows in the CSV, over
+    the window fixed before the run (the predicted transient, unless one was given)."""
     t = traj["t"]
+    if metrics["transient_source"] == "predicted":
+        assert metrics["transient_time"] == metrics["predicted_transient"]
     after = t >= t[0] + metrics["transient_time"] - 1e-12
     err = position_errors(traj)
     head = wrap(traj["track_theta"] - traj["ref_theta"])
@@ -117,8 +120,10 @@ def check_metrics_match_csv(metrics: dict, traj: dict) -> None:
                                               and not any(metrics["limit_violations"].values()))
     assert (metrics["status_reason"] is None) == (metrics["status"] == "held")
     if metrics["settling_time"] is not None and metrics["settling_time"] > 0:
-        # Settling time: the error is above the bound on the row just before it.
-        assert err[~after][-1] > traj["bound"][~after][-1]
+        # Settling time (reported, not judged by): the error is above the bound on the row
+        # just before it.
+        before = t < t[0] + metrics["settling_time"] - 1e-12
+        assert err[before][-1] > traj["bound"][before][-1]
 
 
 def output_files(folder: Path) -> list[Path]:
