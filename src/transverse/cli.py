@@ -356,8 +356,8 @@ def _track(args) -> int:
         raise ParameterError(str(err).replace("precision must", "--precision must")) from None
     length = duration if duration is not None else reference.duration
     if transient is not None and transient >= length:
-        raise ParameterError(f"--transient {transient:g} s must be shorter than the run "
-                             f"({length:g} s)")
+        raise ParameterError(f"--transient {transient:g} s leaves nothing to judge: it is "
+                             f"no shorter than the run ({length:g} s)")
     if args.continuous:
         if args.midpoint or args.no_midpoint:
             raise ParameterError("--midpoint and --no-midpoint apply to the sampled loop, "
