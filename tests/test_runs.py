@@ -93,17 +93,24 @@ def test_a_given_transient_is_the_window():
 
 
 def test_track_exits_1_when_the_guarantee_is_not_met(tmp_path):
-    out = run("track", "--vehicle", "unicycle", "--reference", "circle", "--gain", 0.1,
-              "--duration", 30, "--out", tmp_path)
+    # judged from 1 s, when the unicycle is still converging from 0.5 m off
+    out = run("track", "--vehicle", "unicycle", "--reference", "circle", "--duration", 4,
+              "--transient", 1, "--out", tmp_path)
     assert out.returncode == 1
     # one message, on a line of its own (after a progress bar's, if one was shown)
     lines = [line for line in out.stderr.splitlines() if line.strip()]
-    assert lines[-1].startswith("transverse track: the guarantee was not met (not held)")
+    assert lines[-1].startswith("transverse track: the guarantee was not met (not held): "
+                                "position error")
     assert out.stderr.count("transverse track:") == 1
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["status"] == "not held" and not metrics["holds"]
     assert (tmp_path / "trajectory.csv").exists() and (tmp_path / "tracking.png").exists()
-    assert "96.6-30.0" in out.stdout  # the window judged, in the table
+    assert "1.0-4.0" in out.stdout  # the window judged, in the table
+    # the default window of so short a run begins after its end: nothing is judged
+    short = run("track", "--vehicle", "unicycle", "--reference", "circle", "--duration", 4,
+                "--out", tmp_path / "short")
+    assert short.returncode == 1 and "nothing to judge" in short.stderr
+    assert "from 9.7" in short.stdout
 
 
 # --- failures leave evidence -------------------------------------------------------------

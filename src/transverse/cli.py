@@ -300,7 +300,7 @@ def _demo(args) -> int:
     status = 0
     for label, result in runs:
         if result.failure is not None:
-            print(f"transverse demo: error: {label}: {result.failure.split(';')[0]}; try a "
+            print(f"transverse demo: error: {label}: {result.failure}; try a "
                   f"higher --rate or a larger --precision (files written for inspection)",
                   file=sys.stderr)
             status = 1

@@ -203,7 +203,9 @@ def summary_table(rows: Sequence[tuple[str, Result]], transient: float | None = 
         c1, c2 = res.vehicle.control_names
         settle = "never" if m["settling_time"] is None else f"{m['settling_time']:.2f}"
         t0, t1 = m["judged_window"]
-        judged = f"{t0 - res.t0:.1f}-{t1 - res.t0:.1f}"
+        # a run that ended (or failed) before its window: where judging would have begun
+        judged = (f"{t0 - res.t0:.1f}-{t1 - res.t0:.1f}" if t0 <= t1
+                  else f"from {t0 - res.t0:.1f}")
         eps = fixed(m["eps"], "7.4f")
         lines.append(
             f"{label:<{width}} {m['precision']:5.2f} {eps:>7} {judged:>13} {settle:>7} "

@@ -245,7 +245,8 @@ class Result:
         """Write ``trajectory.csv`` (docs/formats.md): one row per time (and robot); a
         streamed run's file is copied."""
         if self.streamed_to is not None:
-            shutil.copyfile(self.streamed_to, path)
+            if not (Path(path).exists() and Path(path).samefile(self.streamed_to)):
+                shutil.copyfile(self.streamed_to, path)
             return
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)
