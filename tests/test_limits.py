@@ -399,7 +399,8 @@ def test_every_driving_command_takes_every_limit_flag():
 def test_track_limit_flags_replace_the_vehicles_defaults(tmp_path):
     status, stdout, stderr, _ = run(*CAR, "--max-speed", 1.2, "--max-steer", 0.5,
                                     "--out", tmp_path)
-    assert status == 0, stderr
+    # a 1 s run ends before its predicted transient: nothing judged, exit 1, files written
+    assert status == 1 and "nothing to judge" in stderr, stderr
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["limits"] == SMALL_CAR.replace(max_speed=1.2, max_steer=0.5).as_dict()
     assert m["vehicle"]["limits"] == m["limits"]
@@ -410,7 +411,8 @@ def test_track_limit_flags_replace_the_vehicles_defaults(tmp_path):
 
 def test_track_physics_takes_the_models_limits_and_the_flags_tighten_them(tmp_path):
     status, _, stderr, _ = run(*UNI, "--physics", "--max-speed", 1.0, "--out", tmp_path)
-    assert status == 0, stderr
+    # a 1 s run ends before its predicted transient: nothing judged, exit 1, files written
+    assert status == 1 and "nothing to judge" in stderr, stderr
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["limits"] == physics.model_limits("unicycle").replace(max_speed=1.0).as_dict()
 
