@@ -45,8 +45,10 @@ def unicycle_run(duration=12.0, gain=1.0, **options):
 
 def test_the_window_is_the_transient_predicted_from_the_gain_and_the_initial_error():
     res = unicycle_run()
-    # SE(2) tracker: no funnel; 0.5 m off, the tube leaves 0.1 x 0.2 m to the error
-    expected = math.log(0.5 / (0.2 - 0.9 * 0.2)) / LIMITED_SCALE
+    # SE(2) tracker: no funnel; 0.5 m off, plus what a start from rest loses to a reference
+    # at 0.5 m/s within the wheels' 4 m/s^2; the tube leaves 0.1 x 0.2 m to the error
+    lag = 0.5**2 / (2 * 4.0)
+    expected = 0.5 / 4.0 + math.log((0.5 + lag) / (0.2 - 0.9 * 0.2)) / LIMITED_SCALE
     assert res.predicted_transient == pytest.approx(expected)
     m = res.metrics()
     assert m["transient_source"] == "predicted"
@@ -67,6 +69,10 @@ def test_the_funnel_adds_its_closing_time():
         / tube.funnel_rate
     t_error = math.log(e0 / (0.2 - tube.radius)) / (LIMITED_SCALE * tracker.gain)
     assert predicted_transient(tracker, e0) == pytest.approx(t_tube + t_error)
+    # on the reference but from rest, on a line at 1.9 m/s: the lag within 2 m/s^2
+    assert predicted_transient(tracker, 0.0, 1.9) == pytest.approx(
+        1.9 / 2.0 + math.log(math.log(0.9025 / tube.radius) / math.log(0.2 / tube.radius))
+        / tube.funnel_rate + math.log(0.9025 / (0.2 - tube.radius)) / LIMITED_SCALE)
     # a classical law has no gain and tube to predict from
     assert predicted_transient(KanayamaTracker(tv.Unicycle()), e0) is None
 
@@ -110,7 +116,7 @@ def test_track_exits_1_when_the_guarantee_is_not_met(tmp_path):
     short = run("track", "--vehicle", "unicycle", "--reference", "circle", "--duration", 4,
                 "--out", tmp_path / "short")
     assert short.returncode == 1 and "nothing to judge" in short.stderr
-    assert "from 9.7" in short.stdout
+    assert "from 10.0" in short.stdout
 
 
 # --- failures leave evidence -------------------------------------------------------------

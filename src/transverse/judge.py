@@ -26,48 +26,61 @@ LIMIT_TOLERANCE = 1e-9
 #: limits the law gives z' = s K z with s in (0, 1] (docs/mathematics.md section 19), s < 1
 #: while a limit binds; the transient of a start off the reference is where they bind most.
 #: Measured on the command line's default start (0.5 m off): the unicycle settles by 3.3 s
-#: on every built-in reference at gain 1 (predicted 9.7 s), the car by 11.4 s on
+#: on every built-in reference at gain 1 (predicted 9.7-10 s), the car by 11.4 s on
 #: stop-and-go and 5.4 s on still (predicted 14.2 s); gain 0.1 on the circle takes 27 s
-#: (predicted 97 s).
+#: (predicted 100 s). At s = 1/2 the car's would be 11 s, short of its 11.4.
 LIMITED_SCALE = 1.0 / 3.0
 
 
-def predicted_transient(tracker, e0) -> float | None:
+def predicted_transient(tracker, e0, speed: float = 0.0) -> float | None:
     """The transient (s) after which a run is judged, predicted before the run from the
-    tracker's design and the initial position error(s) ``e0`` (m; the largest of a batch).
+    tracker's design, the initial position error(s) ``e0`` (m; the largest of a batch) and
+    the reference's initial speed ``speed`` (m/s).
 
-    The tube's schedule first: with a funnel of rate lambda from a first tube of radius
-    r0 = max(first_tube r, e0) to the target radius r = tube_fraction precision, the radius
+    A vehicle starts at rest: within an acceleration limit a (``max_accel``, else a
+    differential drive's ``max_wheel_accel``) it reaches the reference's speed v0 after
+    T_rest = v0 / a, having fallen behind by v0^2 / (2 a) at most; the error to bring
+    within the bound is e = e0 + v0^2 / (2 a) (e0 without an acceleration limit).
+
+    Then the tube's schedule: with a funnel of rate lambda from a first tube of radius
+    r0 = max(first_tube r, e) to the target radius r = tube_fraction precision, the radius
     is r (r0 / r)^{e^{-lambda t}} (docs/mathematics.md section 14), within the precision p
     after
 
         T_tube = ln( ln(r0 / r) / ln(p / r) ) / lambda      (0 if r0 <= p or no funnel).
 
-    Then the error: z' = s K z with K = -gain brings e0 within the room the tube leaves,
+    And the error: z' = s K z with K = -gain brings e within the room the tube leaves,
     p - r, after
 
-        T_error = ln( e0 / (p - r) ) / (s gain)              (0 if e0 <= p - r),
+        T_error = ln( e / (p - r) ) / (s gain)               (0 if e <= p - r),
 
     with s = :data:`LIMITED_SCALE`, the feedback's mean scale assumed while the limits
-    bind. The transient is T_tube + T_error. None for a tracker without a gain and a tube
-    (a classical law): its runs are judged over a window given, or the second half.
+    bind. The transient is T_rest + T_tube + T_error. None for a tracker without a gain
+    and a tube (a classical law): its runs are judged over a window given, or the second
+    half.
     """
     gain = getattr(tracker, "gain", None)
     tube = getattr(tracker, "tube", None)
     if gain is None or tube is None:
         return None
     p, r = float(tracker.precision), float(tube.radius)
-    e0 = float(np.max(e0))
-    if not math.isfinite(e0):
+    e = float(np.max(e0))
+    if not (math.isfinite(e) and math.isfinite(speed)):
         return None
+    limits = tracker.vehicle.limits
+    accel = limits.max_accel or limits.max_wheel_accel
+    t_rest = 0.0
+    if accel and speed > 0:
+        t_rest = speed / accel
+        e += speed**2 / (2 * accel)
     t_tube = 0.0
     rate = getattr(tube, "funnel_rate", None)
-    r0 = max(getattr(tube, "first_tube", 1.0) * r, e0)
+    r0 = max(getattr(tube, "first_tube", 1.0) * r, e)
     if rate and r0 > p:
         t_tube = math.log(math.log(r0 / r) / math.log(p / r)) / rate
     room = p - r
-    t_error = math.log(e0 / room) / (LIMITED_SCALE * gain) if e0 > room else 0.0
-    return t_tube + t_error
+    t_error = math.log(e / room) / (LIMITED_SCALE * gain) if e > room else 0.0
+    return t_rest + t_tube + t_error
 
 
 def control_rates(t: np.ndarray, w: np.ndarray) -> np.ndarray:

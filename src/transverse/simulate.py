@@ -379,7 +379,8 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
     tracker.check_initial(q0, pose0)
     tracker.reset()
     tracker.start(start, q0, pose0)
-    predicted = predicted_transient(tracker, tracker.errors(q0, pose0)[0])
+    predicted = predicted_transient(tracker, tracker.errors(q0, pose0)[0],
+                                    float(np.hypot(*np.asarray(ref0.velocity)[:2])))
     window = transient if transient is not None else predicted
     alpha0 = (tracker.initial_alpha(q0, pose0) if alpha0 is None
               else np.broadcast_to(as_batch(alpha0, tracker.n_angles, "alpha0"),

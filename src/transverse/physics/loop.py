@@ -229,7 +229,8 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
         saturated=robot.clamped(rec["ctrl"]) | robot.at_torque_limit(rec["force"]),
         slip_names=robot.slip_names, lateral_slip_names=robot.lateral_slip_names,
         physics=settings,
-        predicted_transient=predicted_transient(tracker, tracker.errors(q0, pose[0])[0]))
+        predicted_transient=predicted_transient(tracker, tracker.errors(q0, pose[0])[0],
+                                                float(np.hypot(ref.vx[0], ref.vy[0]))))
 
 
 def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, heading,
