@@ -311,3 +311,16 @@ def test_track_follow_distance_tracks_the_point_behind(tmp_path):
     bad = run("track", "--vehicle", "unicycle", "--reference", "circle",
               "--follow-distance", -1, "--out", tmp_path / "bad")
     assert bad.returncode == 2 and "--follow-distance" in bad.stderr
+
+
+def test_a_recorded_batch_is_judged_as_the_whole_batch():
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2)
+    q0 = np.array([[-0.4, 0.3, 0.4], [0.3, -0.2, -0.3], [0.1, 0.4, 1.0]])
+    whole = simulate(tracker, "circle", q0, 4.0, rate=100.0, transient=2.0)
+    kept = simulate(tracker, "circle", q0, 4.0, rate=100.0, transient=2.0, record=4)
+    assert np.array_equal(kept.q, whole.q[::4])
+    full, online = whole.metrics(), kept.metrics()
+    for key, value in full.items():
+        if key not in UNJUDGED:
+            assert online[key] == (pytest.approx(value, rel=1e-12)
+                                   if isinstance(value, float) else value), key
