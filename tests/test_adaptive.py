@@ -174,3 +174,31 @@ def test_bad_size_laws_and_combinations_are_refused():
         tv.Tracker.for_vehicle("car", 0.2, adaptive=True)
     with pytest.raises(ParameterError, match="centre"):
         SE2TransverseFunction(0.2, 1.0, centre=1.5)
+
+
+def test_the_continuous_loop_integrates_the_size_as_a_state():
+    tracker = tv.Tracker.for_vehicle("unicycle", 0.2, adaptive=True)
+    ref = tv.Reference.builtin("line")
+    res = tv.simulate(tracker, ref, default_initial(tracker.vehicle, ref.at(0.0).pose), 20.0)
+    assert res.alpha.shape[-1] == tracker.n_states == 2
+    after = res.t >= 15.0
+    floor = 2 * 0.5 / tracker.rate  # the design rate's floor holds in the continuous loop too
+    assert np.max(res.errors.position[after]) <= 1.2 * 2 * floor**2 / tracker.tube.radius
+
+
+def test_the_command_line_writes_the_tube_in_force_and_refuses_a_car(tmp_path):
+    from test_cli import read_trajectory, run
+
+    out = run("track", "--vehicle", "unicycle", "--reference", "line", "--adaptive",
+              "--duration", "20", "--out", tmp_path / "run")
+    assert out.returncode == 0, out.stderr
+    rows = read_trajectory(tmp_path / "run" / "trajectory.csv")
+    # the tube column is the radius in force: the funnel's first tube, then shrunk to the
+    # floor (1 cm), never above the precision's share after the funnel
+    assert rows["tube"][0] == pytest.approx(0.5)
+    assert rows["tube"][-1] == pytest.approx(0.01, rel=1e-3)
+    assert np.all(rows["tube"][rows["t"] > 10.0] <= 0.18 * (1 + 1e-9))
+    refused = run("track", "--vehicle", "car", "--reference", "line", "--adaptive",
+                  "--out", tmp_path / "car")
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1
+    assert "adaptive" in refused.stderr and not (tmp_path / "car").exists()

@@ -156,6 +156,11 @@ def _parser() -> argparse.ArgumentParser:
     track.add_argument("--first-tube", type=_number, default=None, metavar="FACTOR",
                        help="chart trackers: the first tube is at least FACTOR times the "
                             "target one (default 1, or 3 for chains of n >= 5: trains)")
+    track.add_argument("--adaptive", action=argparse.BooleanOptionalAction, default=False,
+                       help="the unicycle's se2 tracker: a tube whose size is a state of the "
+                            "controller, shrinking to millimetres where the reference can be "
+                            "followed exactly and growing back up to the precision where it "
+                            "cannot (docs/mathematics.md section 21; default off)")
     track.add_argument("--physics", action="store_true",
                        help="drive a MuJoCo robot (motors of finite torque, tyre friction) "
                             "instead of the kinematic model; sampled-data at --rate "
@@ -360,6 +365,8 @@ def _track(args) -> int:
         options["steer_bound"] = args.steer_bound
     _check_track_options(args)
     options["funnel_rate"] = args.funnel_rate or None
+    if args.adaptive:
+        options["adaptive"] = True
     if args.first_tube is not None:
         options["first_tube"] = args.first_tube
     if args.reference_bag is None and (args.topic, args.frame) != (None, None):

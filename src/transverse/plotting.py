@@ -473,8 +473,13 @@ def _draw_errors(pos_ax, head_ax, result) -> None:
     pos_ax.set_ylabel("position error [m]")
     pos_ax.set_ylim(bottom=0.0)
     radius = getattr(getattr(tr, "tube", None), "position_radius", None)
-    if isinstance(tr, TransverseTracker) and radius is not None:  # a classical law: no tube
+    if tr.adaptive:  # the tube's size is a state: its radius in force at each time
+        size = tr.tube_radius(result.alpha).reshape(len(t), -1)
+        pos_ax.plot(t, size.max(axis=1), color=TUBE, ls=":", lw=1.5, label="tube radius")
+        pos_ax.set_yscale("symlog", linthresh=1e-4)  # millimetres and the transient both
+    elif isinstance(tr, TransverseTracker) and radius is not None:  # classical: no tube
         pos_ax.axhline(radius, color=TUBE, ls=":", lw=1.5, label="tube radius")
+    if isinstance(tr, TransverseTracker) and radius is not None:
         bound = np.degrees(tr.tube.heading_bound)
         for sign in (1,) if result.batch else (1, -1):
             head_ax.axhline(sign * bound, color=TUBE, ls=":", lw=1.5,

@@ -16,7 +16,7 @@ from .errors import DomainError, NonFiniteError, ParameterError, TransverseError
 from .judge import RunFigures
 
 __all__ = ["Recorder", "advice", "end_line", "first_failure", "record_option",
-           "trajectory_header", "trajectory_rows"]
+           "state_columns", "state_names", "trajectory_header", "trajectory_rows"]
 
 
 def trajectory_header(tracker, batch: bool = False) -> list[str]:
@@ -24,8 +24,23 @@ def trajectory_header(tracker, batch: bool = False) -> list[str]:
     veh = tracker.vehicle
     header = ["t", *veh.config_names, *veh.control_names, "track_x", "track_y",
               "track_theta", "ref_x", "ref_y", "ref_theta",
-              *(f"alpha_{i + 1}" for i in range(tracker.n_angles)), "bound"]
+              *state_names(tracker), "bound"]
     return ["robot", *header] if batch else header
+
+
+def state_names(tracker) -> list[str]:
+    """The controller state's columns: the angles, and an adaptive tube's radius."""
+    return [*(f"alpha_{i + 1}" for i in range(tracker.n_angles)),
+            *(["tube"] if tracker.adaptive else [])]
+
+
+def state_columns(tracker, alpha: np.ndarray) -> np.ndarray:
+    """The controller's states (..., n_states) as trajectory.csv's columns: an adaptive
+    tube's log size as its radius in metres."""
+    if not tracker.adaptive:
+        return alpha
+    return np.concatenate([alpha[..., :tracker.n_angles],
+                           tracker.tube_radius(alpha)[..., None]], axis=-1)
 
 
 def trajectory_rows(t, q, controls, tracked, ref_pose, alpha, bound):
@@ -137,7 +152,7 @@ class Recorder:
             self._csv = csv.writer(self._file)
             self._csv.writerow(trajectory_header(tr))
         self._csv.writerows(trajectory_rows(t, q, controls, tr.vehicle.tracked_pose(q), pose,
-                                            alpha, bound))
+                                            state_columns(tr, alpha), bound))
 
     def arrays(self, start: float) -> tuple[np.ndarray, ...]:
         """(t, q, alpha, controls, commanded) of the samples kept."""

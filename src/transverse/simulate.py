@@ -45,6 +45,7 @@ from .recording import (
     Recorder,
     end_line,
     record_option,
+    state_columns,
     trajectory_header,
     trajectory_rows,
 )
@@ -82,8 +83,9 @@ class Result:
         The controls the vehicle received (after its actuator limits).
     reference : ReferenceState
         The reference at ``t``.
-    alpha : (T, [N,] n_angles) array
-        The tracker's torus angles.
+    alpha : (T, [N,] n_states) array
+        The controller's states: its torus angles, and last an adaptive tube's log size
+        (:attr:`Tracker.n_states`).
     errors : TrackingErrors
         Position and heading error of the tracked body, (T, [N]).
     tracked : (T, [N,] 3) array
@@ -260,7 +262,9 @@ class Result:
             writer = csv.writer(fh)
             writer.writerow(trajectory_header(self.tracker, self.batch))
             writer.writerows(trajectory_rows(self.t, self.q, self.controls, self.tracked,
-                                             self.reference.pose, self.alpha, self.bound()))
+                                             self.reference.pose,
+                                             state_columns(self.tracker, self.alpha),
+                                             self.bound()))
 
     def _arrays(self, what: str) -> None:
         if self.streamed_to is not None:
@@ -397,8 +401,8 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
                                     float(np.hypot(*np.asarray(ref0.velocity)[:2])))
     window = transient if transient is not None else predicted
     alpha0 = (tracker.initial_alpha(q0, pose0) if alpha0 is None
-              else np.broadcast_to(as_batch(alpha0, tracker.n_angles, "alpha0"),
-                                   (*q0.shape[:-1], tracker.n_angles)).copy())
+              else np.broadcast_to(as_batch(alpha0, tracker.n_states, "alpha0"),
+                                   (*q0.shape[:-1], tracker.n_states)).copy())
     # the judged window's start: as given or predicted, else the second half of the run
     figures = RunFigures(veh, start + (duration / 2 if window is None else window))
     sink = Recorder(tracker, every, stream, figures if every > 1 or stream else None, rate)
@@ -460,7 +464,7 @@ def _continuous(tracker, reference, q0, alpha0, start, duration, rtol, atol, pro
                 sink) -> None:
     veh = tracker.vehicle
     batch = q0.shape[:-1]
-    d, k = veh.dim, tracker.n_angles
+    d, k = veh.dim, tracker.n_states
     y0 = np.concatenate([q0, alpha0], axis=-1).ravel()
     bar = tqdm(total=round(duration, 3), unit="s", delay=1.0, disable=not progress,
                leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s")

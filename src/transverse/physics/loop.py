@@ -183,9 +183,9 @@ def run(tracker: Tracker, reference: Reference | str, model: str | PathLike = "a
     kinematic = (_kinematic_check(tracker, reference, robot, q0, start, duration, rate)
                  if check_demand else None)
     if alpha0 is not None:
-        alpha0 = as_batch(alpha0, tracker.n_angles, "alpha0").copy()
+        alpha0 = as_batch(alpha0, tracker.n_states, "alpha0").copy()
         if alpha0.ndim != 1:
-            raise ParameterError(f"alpha0 must be ({tracker.n_angles},), got shape "
+            raise ParameterError(f"alpha0 must be ({tracker.n_states},), got shape "
                                  f"{alpha0.shape}")
     tracker.reset()
 
@@ -252,7 +252,7 @@ def _loop(tracker, robot, model, data, t, ref_rows, pose, n, M, D, sigma, rng, h
     qpos, qvel = np.empty((K + 1, model.nq)), np.empty((K + 1, model.nv))
     force, ctrl = np.empty((K + 1, model.nu)), np.empty((K + 1, model.nu))
     measured, commanded = np.empty((K + 1, dim)), np.empty((K + 1, m))
-    alpha = np.empty((K + 1, tracker.n_angles))
+    alpha = np.empty((K + 1, tracker.n_states))
     noisy = bool(np.any(sigma > 0))
     pending, commands = [], []
     mi = ci = ai = 0

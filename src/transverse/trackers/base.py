@@ -65,6 +65,12 @@ class Tracker(ABC):
         self.reset()
 
     @property
+    def adaptive(self) -> bool:
+        """Whether the controller's state holds a tube's size (an adaptive transverse
+        tracker's, :mod:`~transverse.trackers.adaptive`)."""
+        return False
+
+    @property
     def n_states(self) -> int:
         """The size of the controller's state ``alpha``: its angles (a transverse tracker
         with an adaptive tube adds its log size)."""
