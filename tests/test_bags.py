@@ -9,6 +9,7 @@ decoder, as Foxglove reads them.
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -503,7 +504,10 @@ def test_cli_tracks_a_bag_and_records_mcap(tmp_path):
                        "--topic", "/ref", "--frame", "base_link", "--duration", "2",
                        "--rate", "50", "--precision", "0.3", "--format", "mcap",
                        "--out", str(out)])
-    assert status == 0
+    # 2 s of plumbing end before the transient predicted for this start: not judged, exit 1,
+    # and every file written all the same
+    assert status == 1
+    assert json.loads((out / "metrics.json").read_text())["status"] == "not held"
     assert {p.name for p in out.iterdir()} == {"trajectory.csv", "metrics.json",
                                                "tracking.png", "run.mcap"}
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
