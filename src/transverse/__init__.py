@@ -14,6 +14,7 @@ from .errors import (
     NotHurwitzError,
     NotTransverseError,
     ParameterError,
+    SchedulerError,
     ShapeError,
     TransverseError,
 )
@@ -33,6 +34,7 @@ from .functions.se2 import SE2TransverseFunction
 from .lie import LarcResult, larc, lie_bracket
 from .references import BUILTIN_REFERENCES, Reference, ReferenceState, reference
 from .simulate import Result, TrackingErrors, simulate
+from .sweep import sweep
 from .systems import ChainSystem, ControlAffineSystem
 from .trackers import (
     ChartTracker,
@@ -96,6 +98,7 @@ __all__ = [
     "SE2Tracker",
     "SE2TransverseFunction",
     "SaturatedLaw",
+    "SchedulerError",
     "ShapeError",
     "SymbolicTransverseFunction",
     "Tracker",
@@ -117,6 +120,7 @@ __all__ = [
     "reference",
     "search_coefficients",
     "simulate",
+    "sweep",
     "tracker_for_reference",
     "transversality_matrix",
 ]

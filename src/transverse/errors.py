@@ -14,6 +14,7 @@ __all__ = [
     "NotHurwitzError",
     "NotTransverseError",
     "ParameterError",
+    "SchedulerError",
     "ShapeError",
     "TransverseError",
 ]
@@ -57,3 +58,7 @@ class DomainError(TransverseError):
 
 class InputFileError(TransverseError):
     """A user-supplied file (reference CSV, map) is missing, unreadable or malformed."""
+
+
+class SchedulerError(TransverseError):
+    """A sweep's Dask scheduler address is malformed or cannot be reached."""
