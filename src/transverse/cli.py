@@ -13,6 +13,7 @@ from pathlib import Path
 from . import __version__
 from .errors import ParameterError, TransverseError
 from .report import check_output_folder
+from .sweep import cli as sweep_cli
 
 #: the vehicle limits the commands take, as (flag, metavar, what it bounds), by the field of
 #: :class:`~transverse.vehicles.Limits` they set
@@ -221,6 +222,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_limits(comp, "every controller drives the same unicycle: the shipped MuJoCo "
                       "robot's, 1.95 m/s, 9.75 rad/s, wheels 4 m/s^2; the MPC takes them "
                       "as constraints, the classical laws are clipped to them")
+    sweep_cli.add_parser(sub)
     return parser
 
 
@@ -240,6 +242,8 @@ def main(argv: list[str] | None = None) -> int:
             return _compare(args)
         if args.command == "plan":
             return _plan(args)
+        if args.command == "sweep":
+            return sweep_cli.main(args)
     except TransverseError as err:
         print(f"transverse {args.command}: error: {err}", file=sys.stderr)
         return 2

@@ -18,6 +18,7 @@ Dask and pandas are imported when a sweep runs, not with ``transverse``.
 
 from .design import (
     FACTORS,
+    Cases,
     DesignError,
     Grid,
     LogUniform,
@@ -29,6 +30,6 @@ from .design import (
 from .run import sweep, tasks_of
 from .table import COLUMNS, SweepResult, read_table
 
-__all__ = ["COLUMNS", "FACTORS", "DesignError", "Grid", "LogUniform", "MonteCarlo",
+__all__ = ["COLUMNS", "FACTORS", "Cases", "DesignError", "Grid", "LogUniform", "MonteCarlo",
            "SweepResult", "Uniform", "case_id", "load_design", "read_table", "sweep",
            "tasks_of"]

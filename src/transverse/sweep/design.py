@@ -1,5 +1,6 @@
-"""Sweep designs: a grid (the cartesian product of named factors) or a Monte-Carlo design
-(n samples of factor distributions), each unfolded into cases, one dict of factors each.
+"""Sweep designs: a grid (the cartesian product of named factors), a Monte-Carlo design
+(n samples of factor distributions) or a list of cases, each unfolded into cases, one dict
+of factors each.
 
 A case names everything its run depends on (:data:`FACTORS`, defaults filled in), and its
 id is a hash of the factors that differ from their defaults: adding a factor to this module
@@ -22,7 +23,7 @@ import numpy as np
 from ..errors import InputFileError, ParameterError
 from ..vehicles import VEHICLES, Limits
 
-__all__ = ["FACTORS", "LIMIT_FACTORS", "PHYSICS_FACTORS", "DesignError", "Factor", "Grid",
+__all__ = ["FACTORS", "LIMIT_FACTORS", "PHYSICS_FACTORS", "Cases", "DesignError", "Factor", "Grid",
            "LogUniform", "MonteCarlo", "Uniform", "case_id", "load_design"]
 
 
@@ -210,6 +211,34 @@ class Grid:
 
     def __repr__(self) -> str:
         return f"Grid({', '.join(f'{k}={list(v)!r}' for k, v in self.factors.items())})"
+
+
+class Cases:
+    """An explicit list of cases, each a mapping of factors (the others keep their
+    defaults): a design no product or distribution gives.
+
+    Parameters
+    ----------
+    cases : sequence of mappings
+    """
+
+    def __init__(self, cases: Iterable[Mapping]) -> None:
+        self._cases = []
+        for given in cases:
+            if not isinstance(given, Mapping):
+                raise DesignError("cases", f"each case is a mapping of factors, got "
+                                           f"{given!r}")
+            _known(given)
+            self._cases.append(_case({k: _coerce(k, v) for k, v in given.items()}))
+        if not self._cases:
+            raise DesignError("cases", "no cases: the design is empty")
+
+    @property
+    def size(self) -> int:
+        return len(self._cases)
+
+    def cases(self) -> list[dict]:
+        return [dict(c) for c in self._cases]
 
 
 @dataclass(frozen=True)

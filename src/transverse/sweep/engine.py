@@ -80,9 +80,9 @@ class Engine:
         try:
             self.client = Client(self.scheduler, timeout=self.connect_timeout)
         except (OSError, TimeoutError) as err:
-            raise SchedulerError(f"cannot reach the scheduler at {self.scheduler} within "
-                                 f"{self.connect_timeout:g} s ({type(err).__name__})"
-                                 ) from None
+            raise SchedulerError(f"scheduler {self.scheduler} does not answer within "
+                                 f"{self.connect_timeout:g} s ({type(err).__name__}: is a "
+                                 f"Dask scheduler running there?)") from None
         return self
 
     def __exit__(self, *exc) -> None:

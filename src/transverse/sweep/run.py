@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ..errors import InputFileError, ParameterError
-from .design import Grid, MonteCarlo, case_id, load_design
+from .design import Cases, Grid, MonteCarlo, case_id, load_design
 from .engine import Engine, check_scheduler
 from .execute import error_row, group_key, run_task
 from .table import PARQUET, SweepResult, frame, read_table, write_table
@@ -27,15 +27,17 @@ __all__ = ["sweep", "tasks_of"]
 SAVE_EVERY = 5.0
 
 
-def _design(design) -> Grid | MonteCarlo:
-    if isinstance(design, Grid | MonteCarlo):
+def _design(design) -> Grid | MonteCarlo | Cases:
+    if isinstance(design, Grid | MonteCarlo | Cases):
         return design
     if isinstance(design, Mapping):
         return Grid(**design)
     if isinstance(design, str | os.PathLike):
         return load_design(design)
-    raise ParameterError(f"design must be a Grid, a MonteCarlo, a mapping of factors or a "
-                         f"YAML file, got {design!r}")
+    if isinstance(design, list | tuple):
+        return Cases(design)
+    raise ParameterError(f"design must be a Grid, a MonteCarlo, Cases, a mapping of factors "
+                         f"(a grid), a list of them (cases) or a YAML file, got {design!r}")
 
 
 def tasks_of(cases: list[dict], *, batch: bool = True, max_batch: int = 64
@@ -61,9 +63,10 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
 
     Parameters
     ----------
-    design : Grid, MonteCarlo, mapping or path
-        The cases (:mod:`transverse.sweep.design`); a mapping is a grid's factors, a path a
-        YAML design file (:func:`~transverse.sweep.design.load_design`).
+    design : Grid, MonteCarlo, Cases, mapping, list of mappings or path
+        The cases (:mod:`transverse.sweep.design`); a mapping is a grid's factors, a list
+        of mappings the cases themselves, a path a YAML design file
+        (:func:`~transverse.sweep.design.load_design`).
     out : path, optional
         Folder of ``sweep.parquet`` and ``sweep.csv``. If it holds a table already, the
         cases found there are not run again (resume); their rows are kept.
@@ -121,7 +124,11 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
     with Engine(scheduler, workers, connect_timeout) as engine:
         address = engine.address
         if folder is not None:
-            folder.mkdir(parents=True, exist_ok=True)
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise InputFileError(f"output folder {folder} cannot be made: "
+                                     f"{err.strerror or err}") from None
         saved = time.perf_counter()
         with tqdm(total=len(todo), unit="case", disable=not progress or not todo,
                   desc="sweep") as bar:
