@@ -56,26 +56,37 @@ def _worker() -> str:
     return "serial"
 
 
-def _rows(cases, metrics, wall, batch):
+def _clock() -> tuple[float, float]:
+    """(wall, CPU) clocks at a task's start: a case's wall time over its CPU time says how
+    much of it was spent waiting for a core (a loaded machine)."""
+    return time.perf_counter(), time.process_time()
+
+
+def _rows(cases, metrics, clock, batch):
     rows = []
     for i, case in enumerate(cases):
         row = {"case_id": case_id(case), **case, "error": None}
         for name, values in metrics.items():
             value = values[i]
             row[name] = value.item() if isinstance(value, np.generic) else value
-        row.update(wall_time=wall / len(cases), batch=batch, worker=_worker())
+        row.update(wall_time=(time.perf_counter() - clock[0]) / len(cases),
+                   cpu_time=(time.process_time() - clock[1]) / len(cases), batch=batch,
+                   worker=_worker())
         rows.append(row)
     return rows
 
 
-def error_row(case: dict, exc: BaseException, wall: float = 0.0) -> dict:
+def error_row(case: dict, exc: BaseException, clock: tuple[float, float] | None = None
+              ) -> dict:
     """The row of a case that failed: its factors, ``status = "error"`` and the message."""
     text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
     return {"case_id": case_id(case), **case, "status": "error",
             "error": f"{type(exc).__name__}: {text}" if text else type(exc).__name__,
             "holds": False, **{name: None if name == "binding_limit" else np.nan
                                for name in METRICS},
-            "wall_time": wall, "batch": 1, "worker": _worker()}
+            "wall_time": np.nan if clock is None else time.perf_counter() - clock[0],
+            "cpu_time": np.nan if clock is None else time.process_time() - clock[1],
+            "batch": 1, "worker": _worker()}
 
 
 def _kinematic(cases: list[dict]) -> list[dict]:
@@ -84,7 +95,7 @@ def _kinematic(cases: list[dict]) -> list[dict]:
     from ..trackers.factory import tracker_for_vehicle
     from ..vehicles import make_vehicle
 
-    tic = time.perf_counter()
+    clock = _clock()
     first = cases[0]
     reference = Reference.builtin(first["reference"])
     tracker = tracker_for_vehicle(make_vehicle(first["vehicle"], **_limits(first)),
@@ -94,7 +105,7 @@ def _kinematic(cases: list[dict]) -> list[dict]:
     result = simulate(tracker, reference, q0 if len(cases) > 1 else q0[0],
                       first["duration"], rate=first["rate"], midpoint=True)
     metrics = robot_metrics(result, first["transient"])
-    return _rows(cases, metrics, time.perf_counter() - tic, len(cases))
+    return _rows(cases, metrics, clock, len(cases))
 
 
 def _physics(case: dict) -> list[dict]:
@@ -102,7 +113,7 @@ def _physics(case: dict) -> list[dict]:
     from ..references import Reference
     from ..trackers.factory import tracker_for_vehicle
 
-    tic = time.perf_counter()
+    clock = _clock()
     reference = Reference.builtin(case["reference"])
     vehicle = physics.vehicle_for(case["vehicle"], **_limits(case))
     tracker = tracker_for_vehicle(vehicle, case["precision"], gain=case["gain"],
@@ -113,16 +124,16 @@ def _physics(case: dict) -> list[dict]:
                          control_delay=case["control_delay"], friction=case["friction"],
                          seed=case["seed"], q0=q0)
     metrics = robot_metrics(result, case["transient"])
-    return _rows([case], metrics, time.perf_counter() - tic, 1)
+    return _rows([case], metrics, clock, 1)
 
 
 def run_task(cases: list[dict]) -> list[dict]:
     """The rows of a task's cases (one physics case, or kinematic cases of one group)."""
-    tic = time.perf_counter()
+    clock = _clock()
     try:
         with np.errstate(all="ignore"):  # a run that blows up is reported as its error
             return _physics(cases[0]) if cases[0]["physics"] else _kinematic(cases)
     except Exception as exc:  # any failure is the case's row, not the sweep's
         if len(cases) > 1:
             return [row for case in cases for row in run_task([case])]
-        return [error_row(cases[0], exc, time.perf_counter() - tic)]
+        return [error_row(cases[0], exc, clock)]

@@ -20,11 +20,11 @@ __all__ = ["COLUMNS", "CSV", "FIGURE", "PARQUET", "RUN_COLUMNS", "SweepResult", 
 PARQUET, CSV, FIGURE = "sweep.parquet", "sweep.csv", "sweep.png"
 """The files a sweep writes in its output folder."""
 
-RUN_COLUMNS = ("wall_time", "worker")
+RUN_COLUMNS = ("wall_time", "cpu_time", "worker")
 """Columns that say how a case ran, not what it gave: they differ from run to run."""
 
-COLUMNS = ("case_id", *FACTORS, "status", "error", "holds", *METRICS, "wall_time", "batch",
-           "worker")
+COLUMNS = ("case_id", *FACTORS, "status", "error", "holds", *METRICS, "wall_time", "cpu_time",
+           "batch", "worker")
 """The table's columns, in order (docs/formats.md)."""
 
 _STRINGS = {"case_id", "vehicle", "reference", "status", "error", "binding_limit", "worker"}
