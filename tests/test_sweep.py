@@ -278,3 +278,15 @@ def test_import_stays_light():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_retry_errors(tmp_path):
+    cases = [{"reference": "still", **SHORT}, {"reference": "tour", "duration": 41.0}]
+    first = tv.sweep(cases, out=tmp_path, scheduler="serial", progress=False)
+    assert list(first.table["status"] == "error") == [False, True]
+    again = tv.sweep(cases, out=tmp_path, scheduler="serial", progress=False)
+    assert (again.ran, again.tasks) == (0, 0)
+    retried = tv.sweep(cases, out=tmp_path, scheduler="serial", retry_errors=True,
+                       progress=False)
+    assert (retried.ran, retried.tasks, retried.skipped) == (1, 1, 1)
+    assert len(read_table(tmp_path / "sweep.parquet")) == 2

@@ -115,8 +115,8 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
     folder = None if out is None else _folder(out)
     old = (read_table(folder / PARQUET) if folder is not None and (folder / PARQUET).exists()
            else frame([]))
-    keep = old[old["status"] != "error"] if retry_errors else old
-    done = set(keep["case_id"])
+    keep = old  # a retried error's row is replaced by its new one (_merged)
+    done = set(old[old["status"] != "error"]["case_id"] if retry_errors else old["case_id"])
     ids = [case_id(c) for c in cases]
     todo = [c for c, i in zip(cases, ids, strict=True) if i not in done]
     tasks = tasks_of(todo, batch=batch, max_batch=int(max_batch))
@@ -130,16 +130,21 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
                 raise InputFileError(f"output folder {folder} cannot be made: "
                                      f"{err.strerror or err}") from None
         saved = time.perf_counter()
-        with tqdm(total=len(todo), unit="case", disable=not progress or not todo,
-                  desc="sweep") as bar:
-            for i, outcome in engine.run(run_task, tasks):
-                if isinstance(outcome, BaseException):  # the task itself was lost
-                    outcome = [error_row(c, outcome) for c in tasks[i]]
-                rows.extend(outcome)
-                bar.update(len(outcome))
-                if folder is not None and time.perf_counter() - saved > SAVE_EVERY:
-                    write_table(_merged(keep, rows, ids), folder)
-                    saved = time.perf_counter()
+        try:
+            with tqdm(total=len(todo), unit="case", disable=not progress or not todo,
+                      desc="sweep") as bar:
+                for i, outcome in engine.run(run_task, tasks):
+                    if isinstance(outcome, BaseException):  # the task itself was lost
+                        outcome = [error_row(c, outcome) for c in tasks[i]]
+                    rows.extend(outcome)
+                    bar.update(len(outcome))
+                    if folder is not None and time.perf_counter() - saved > SAVE_EVERY:
+                        write_table(_merged(keep, rows, ids), folder)
+                        saved = time.perf_counter()
+        except BaseException:
+            if folder is not None and rows:  # interrupted (Ctrl-C): keep what is done
+                write_table(_merged(keep, rows, ids), folder)
+            raise
     table = _merged(keep, rows, ids)
     if folder is not None and (rows or not (folder / PARQUET).exists()):
         write_table(table, folder)
