@@ -355,8 +355,8 @@ def load_design(path: str | PathLike) -> Grid | MonteCarlo:
         return Grid(**factors)
     for name, spec in factors.items():
         if isinstance(spec, dict):
-            (law, bounds), = spec.items() if len(spec) == 1 else (("?", None),)
             laws = {"uniform": Uniform, "loguniform": LogUniform}
+            law, bounds = next(iter(spec.items())) if len(spec) == 1 else (None, None)
             if law not in laws or not isinstance(bounds, list) or len(bounds) != 2:
                 raise DesignError(name, f"a distribution is {{uniform: [low, high]}} or "
                                         f"{{loguniform: [low, high]}}, got {spec!r}")

@@ -66,15 +66,19 @@ class Engine:
     def __enter__(self) -> Engine:
         if self.scheduler == SERIAL:
             return self
+        import dask
         from distributed import Client, LocalCluster
 
         if self.scheduler == LOCAL:
             # processes, not threads: the tasks are Python-bound (MuJoCo's loop, numpy on
-            # small arrays) and would share one GIL
-            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                        processes=True, host="127.0.0.1",
-                                        dashboard_address=None,
-                                        silence_logs=logging.ERROR)
+            # small arrays) and would share one GIL. The workers' statistical profiler
+            # (a stack sample every 10 ms) is off: no dashboard shows it, and it takes
+            # CPU from the tasks.
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                            processes=True, host="127.0.0.1",
+                                            dashboard_address=None,
+                                            silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
             return self
         try:
