@@ -66,12 +66,18 @@ def main() -> None:
     print(f"speed-up over serial: LocalCluster {t_serial / t_local:.2f}x (its start and "
           f"stop included), existing cluster {t_serial / t_remote:.2f}x; goal >= 1.8x: "
           f"{'met' if t_serial / t_local >= 1.8 else 'NOT met'}")
+    cpu = serial.table["cpu_time"].sum()
     for name, result in (("LocalCluster", local), ("existing cluster", remote)):
         pdt.assert_frame_equal(result.comparable(), serial.comparable())
         per_worker = result.table.groupby("worker")["cpu_time"].agg(["size", "sum"])
         print(f"{name}: rows equal to the serial run's ({len(result.table)} rows); per "
               f"worker: " + ", ".join(f"{int(n)} cases, {c:.1f} s CPU"
                                       for n, c in per_worker.to_numpy()))
+        # what the speed-up would be if each process had a core of its own (the cluster's
+        # start excluded): the serial CPU time over the busiest worker's
+        print(f"  in CPU time: serial {cpu:.1f} s / busiest worker "
+              f"{per_worker['sum'].max():.1f} s = {cpu / per_worker['sum'].max():.2f}x "
+              f"(an estimate for free cores, not a measured wall time)")
 
     t = serial.table
     t = t.assign(condition=[f"noise {n:g}, delay {d:g}, friction {f:g}"

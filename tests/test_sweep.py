@@ -75,6 +75,18 @@ def test_cluster_table_equals_serial(serial, clustered):
     assert list(clustered.table["case_id"]) == [case_id(c) for c in Cases(CASES).cases()]
 
 
+def test_existing_cluster_by_address(serial):
+    import logging
+
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        result = tv.sweep(CASES[:4], scheduler=cluster.scheduler_address, progress=False)
+    assert result.scheduler == cluster.scheduler_address
+    pdt.assert_frame_equal(result.comparable(), serial.comparable().iloc[:4])
+
+
 def test_failing_case_is_a_row(serial, clustered):
     for result in (serial, clustered):
         errors = result.errors
