@@ -188,6 +188,12 @@ def test_designs():
     assert {c["vehicle"] for c in cases} == {"unicycle", "car"}
 
 
+def test_duplicate_cases_run_once():
+    cases = [{"reference": "still", **SHORT}] * 3
+    result = tv.sweep(cases, scheduler="serial", progress=False)
+    assert (len(result.table), result.ran, result.tasks) == (1, 1, 1)
+
+
 def test_design_file(tmp_path):
     path = tmp_path / "design.yaml"
     path.write_text("samples: 3\nseed: 1\nfactors:\n  precision: {uniform: [0.2, 0.4]}\n"
@@ -231,6 +237,8 @@ def test_bad_scheduler_and_out(tmp_path):
         tv.sweep(Grid(**SHORT), out=afile / "sub", scheduler="serial", progress=False)
     with pytest.raises(ParameterError, match="workers"):
         tv.sweep(Grid(**SHORT), workers=0, progress=False)
+    with pytest.raises(ParameterError, match="max_batch"):
+        tv.sweep(Grid(**SHORT), scheduler="serial", max_batch="many", progress=False)
 
 
 def _cli(*args):

@@ -106,20 +106,22 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
     cases = _design(design).cases()
     if not cases:
         raise ParameterError("design: the design has no cases")
-    if not isinstance(batch, bool) or int(max_batch) < 1:
-        raise ParameterError(f"batch must be True or False and max_batch >= 1, got "
-                             f"{batch!r}, {max_batch!r}")
-    if int(workers) < 1:
-        raise ParameterError(f"workers must be at least 1, got {workers!r}")
+    if not isinstance(batch, bool):
+        raise ParameterError(f"batch must be True or False, got {batch!r}")
+    for name, value in (("max_batch", max_batch), ("workers", workers)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ParameterError(f"{name} must be a whole number >= 1, got {value!r}")
     scheduler = check_scheduler(scheduler)
     folder = None if out is None else _folder(out)
     old = (read_table(folder / PARQUET) if folder is not None and (folder / PARQUET).exists()
            else frame([]))
     keep = old  # a retried error's row is replaced by its new one (_merged)
     done = set(old[old["status"] != "error"]["case_id"] if retry_errors else old["case_id"])
-    ids = [case_id(c) for c in cases]
+    # a case given twice (a Monte-Carlo choice drawn twice, a list) runs once
+    unique = {case_id(c): c for c in cases}
+    cases, ids = list(unique.values()), list(unique)
     todo = [c for c, i in zip(cases, ids, strict=True) if i not in done]
-    tasks = tasks_of(todo, batch=batch, max_batch=int(max_batch))
+    tasks = tasks_of(todo, batch=batch, max_batch=max_batch)
     rows: list[dict] = []
     with Engine(scheduler, workers, connect_timeout) as engine:
         address = engine.address
