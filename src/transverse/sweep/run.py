@@ -115,7 +115,7 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
     folder = None if out is None else _folder(out)
     old = (read_table(folder / PARQUET) if folder is not None and (folder / PARQUET).exists()
            else frame([]))
-    keep = old  # a retried error's row is replaced by its new one (_merged)
+    # a retried error's row is replaced by its new one (_merged keeps the last)
     done = set(old[old["status"] != "error"]["case_id"] if retry_errors else old["case_id"])
     # a case given twice (a Monte-Carlo choice drawn twice, a list) runs once
     unique = {case_id(c): c for c in cases}
@@ -141,13 +141,13 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
                     rows.extend(outcome)
                     bar.update(len(outcome))
                     if folder is not None and time.perf_counter() - saved > SAVE_EVERY:
-                        write_table(_merged(keep, rows, ids), folder)
+                        write_table(_merged(old, rows, ids), folder)
                         saved = time.perf_counter()
         except BaseException:
             if folder is not None and rows:  # interrupted (Ctrl-C): keep what is done
-                write_table(_merged(keep, rows, ids), folder)
+                write_table(_merged(old, rows, ids), folder)
             raise
-    table = _merged(keep, rows, ids)
+    table = _merged(old, rows, ids)
     if folder is not None and (rows or not (folder / PARQUET).exists()):
         write_table(table, folder)
     mine = table[table["case_id"].isin(set(ids))].reset_index(drop=True)
