@@ -254,7 +254,10 @@ def _cli(*args):
 @pytest.mark.parametrize(("args", "names"), [
     (["--vehicle", "unicycle,bike"], "--vehicle: unknown vehicle 'bike'"),
     (["--reference", "nowhere"], "--reference: unknown reference 'nowhere'"),
-    (["--precision", "0.2,x"], "--precision: 'x' is not a number"),
+    (["--precision", "0.2,x"], "--precision must be a finite decimal number, got 'x'"),
+    (["--gain", "1_0"], "--gain must be a finite decimal number"),
+    (["--precision", "1e-9"], "--precision: 1e-09 m is outside [1e-06, 1000] m"),
+    (["--rate", "1e6"], "--rate: 1e+06 Hz is beyond the ceiling"),
     (["--vehicle", ","], "--vehicle: empty name"),
     (["--seeds", "0"], "--seeds must be at least 1"),
     (["--samples", "0"], "--samples: must be a whole number"),

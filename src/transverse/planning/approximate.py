@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .._validate import positive
+from .._validate import check_precision, positive
 from ..errors import ParameterError, TransverseError
 from ..references import Reference
 from ..simulate import Result, simulate
@@ -217,16 +217,27 @@ class PlanResult:
 
         return plot_plan(self, path, **kwargs)
 
-    def write(self, directory) -> list[Path]:
-        """``trajectory.csv``, ``metrics.json`` and ``plan.png``, all or none."""
+    def to_mcap(self, path) -> None:
+        """The run as a recording Foxglove opens (:meth:`Result.to_mcap`), with the map on
+        ``/map`` as an occupancy grid."""
+        from ..mcap_recording import write_mcap
+
+        write_mcap(self.run, path, world=self.map)
+
+    def write(self, directory, *, mcap: bool = False) -> list[Path]:
+        """``trajectory.csv``, ``metrics.json`` and ``plan.png`` (and ``run.mcap`` with
+        ``mcap``), all or none."""
         from ..report import strict_json, write_files
 
         metrics = self.metrics()
-        return write_files(directory, {
+        writers = {
             "trajectory.csv": self.to_csv,
             "metrics.json": lambda p: p.write_text(strict_json(metrics)),
             "plan.png": self.plot,
-        })
+        }
+        if mcap:
+            writers["run.mcap"] = self.to_mcap
+        return write_files(directory, writers)
 
 
 def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
@@ -293,7 +304,7 @@ def plan(world: Map, start, goal, vehicle: str | Vehicle = "unicycle", *,
     elif vehicle_params:
         raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
                              f"vehicle object")
-    precision = positive(precision, "precision")
+    precision = check_precision(precision)
     speed = positive(speed, "speed")
     if not (margin >= 0 and math.isfinite(margin)):
         raise ParameterError(f"margin must be a non-negative length, got {margin!r}")

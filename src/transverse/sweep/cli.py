@@ -73,10 +73,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _number(flag: str, text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise ParameterError(f"{flag}: {text!r} is not a number") from None
+    from .._validate import parse_number
+
+    return parse_number(text, flag)
 
 
 def _levels(name: str, text: str, monte_carlo: bool):

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validate import MAX_RATE, check_precision, check_steps
 from ..errors import InputFileError, ParameterError
 from ..vehicles import VEHICLES, Limits
 
@@ -127,12 +128,23 @@ def _coerce(name: str, value):
             Limits(**{name: v})
         except ParameterError as err:
             raise DesignError(name, str(err).removeprefix(f"{name} ")) from None
+    if name == "precision":  # the command line's ranges (docs/formats.md, input ranges)
+        try:
+            check_precision(v, "precision")
+        except ParameterError as err:
+            raise DesignError(name, str(err).removeprefix("precision ")) from None
+    if name == "rate" and v > MAX_RATE:
+        raise DesignError(name, f"{v:g} Hz is beyond the ceiling {MAX_RATE:g} Hz")
     return v
 
 
 def _check_case(case: dict) -> dict:
     """Checks that involve several factors of one case."""
     kind = case["vehicle"]
+    try:
+        check_steps(case["duration"], case["rate"])
+    except ParameterError as err:
+        raise DesignError("duration", str(err)) from None
     if case["transient"] >= case["duration"]:
         raise DesignError("transient", f"{case['transient']:g} s must be shorter than the "
                                        f"duration {case['duration']:g} s")

@@ -10,12 +10,14 @@ and rewriting the table as rows come in, so that an interrupted sweep resumes wh
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Mapping
 from pathlib import Path
 
 from ..errors import InputFileError, ParameterError
+from ..report import prepare_output_folder, remove_empty
 from .design import Cases, Grid, MonteCarlo, case_id, load_design
 from .engine import Engine, check_scheduler
 from .execute import error_row, group_key, run_task
@@ -123,14 +125,16 @@ def sweep(design, *, out: str | os.PathLike | None = None, scheduler: str | None
     todo = [c for c, i in zip(cases, ids, strict=True) if i not in done]
     tasks = tasks_of(todo, batch=batch, max_batch=max_batch)
     rows: list[dict] = []
-    with Engine(scheduler, workers, connect_timeout) as engine:
+    # the folder is made and proved writable before the engine starts, and taken back if
+    # the scheduler then does not answer
+    created = [] if folder is None else prepare_output_folder(folder)
+    with contextlib.ExitStack() as stack:
+        try:
+            engine = stack.enter_context(Engine(scheduler, workers, connect_timeout))
+        except BaseException:
+            remove_empty(created)
+            raise
         address = engine.address
-        if folder is not None:
-            try:
-                folder.mkdir(parents=True, exist_ok=True)
-            except OSError as err:
-                raise InputFileError(f"output folder {folder} cannot be made: "
-                                     f"{err.strerror or err}") from None
         saved = time.perf_counter()
         try:
             with tqdm(total=len(todo), unit="case", disable=not progress or not todo,

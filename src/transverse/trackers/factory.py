@@ -7,7 +7,8 @@ import inspect
 import numpy as np
 
 from ..errors import ParameterError
-from ..vehicles import Vehicle, make_vehicle
+from ..vehicles import CHARTS, Vehicle, make_vehicle, vehicle_parameters
+from .adaptive import SizeLaw
 from .base import Tracker
 from .chart import ChartTracker
 from .feasibility import Feasibility
@@ -23,6 +24,7 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
                         steer_bound: float | None = None, funnel_rate: float | None = 0.5,
                         first_tube: float | None = None, rate: float | None = None,
                         max_angle_step: float | None = None,
+                        adaptive: bool | SizeLaw = False, centre: float | None = None,
                         **vehicle_params) -> TransverseTracker:
     """The transverse tracker for a vehicle, given the precision wanted.
 
@@ -65,18 +67,26 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
         its limit at most geometrically over one period (docs/mathematics.md section 19).
     max_angle_step : float, optional
         Largest change of the torus angles per control sample, rad (default 0.4).
+    adaptive : bool or SizeLaw
+        The SE(2) tracker: the tube's size becomes a state of the controller that shrinks
+        where the reference can be followed exactly and grows back, up to the precision,
+        where it cannot or the limits bind (:mod:`~transverse.trackers.adaptive`; True
+        for the default :class:`SizeLaw`). Its tube starts as the funnel's (``funnel_rate``).
+    centre : float, optional
+        The SE(2) function's centre in [0, 1] (default 0, Prop. 2's image): with 1 the
+        tube's point at rest on an admissible reference is the reference's. An adaptive
+        tube moves it with its size (:class:`~transverse.functions.se2.SE2Shape`).
 
     The tracker's commands stay within the vehicle's limits (``vehicle.limits``) by
     design: the feedback's share is scaled down where a limit would be broken, which
     keeps z' = s K z with s in (0, 1] (:meth:`TransverseTracker.bounded`).
     """
-    if isinstance(vehicle, str):
-        vehicle = make_vehicle(vehicle, **vehicle_params)
-    elif vehicle_params:
-        raise ParameterError(f"vehicle parameters {sorted(vehicle_params)} given with a "
-                             f"vehicle object; set them on the object")
-    if not isinstance(vehicle, Vehicle):
-        raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+    vehicle = _vehicle(vehicle, vehicle_params)
+    charts = CHARTS.get(vehicle.kind)
+    # (se2 for another vehicle has its own message below)
+    if chart not in (None, "se2") and charts is not None and chart not in charts:
+        raise ParameterError(f"unknown chart {chart!r} for a {vehicle.kind}; its charts are "
+                             f"{', '.join(charts)}")
     if chart is None and vehicle.kind == "unicycle":
         chart = "se2"
     if chart == "se2":
@@ -87,9 +97,23 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
                                  "no funnel)")
         if steer_bound is not None:
             raise ParameterError("steer_bound applies to a car")
+        law = (SizeLaw() if adaptive is True else adaptive) or None
+        if law is not None and not isinstance(law, SizeLaw):
+            raise ParameterError(f"adaptive must be True, False or a SizeLaw, got "
+                                 f"{adaptive!r}")
+        if law is not None and centre is not None:
+            raise ParameterError("centre is the adaptive tube's to move with its size; "
+                                 "give one or the other")
         return SE2Tracker(vehicle, precision, gain=gain, tube_fraction=tube_fraction,
                           heading_bound=heading_bound, rate=rate,
-                          max_angle_step=max_angle_step)
+                          max_angle_step=max_angle_step,
+                          centre=0.0 if centre is None else centre,
+                          size_law=law, funnel_rate=funnel_rate if law else None)
+    if adaptive:
+        raise ParameterError(f"an adaptive tube is, so far, the se2 tracker's only (a "
+                             f"unicycle's default chart), not the {vehicle.kind}'s")
+    if centre is not None:
+        raise ParameterError("centre applies to the se2 tracker")
     return ChartTracker(vehicle, vehicle.chart() if chart is None else vehicle.chart(chart),
                         precision, gain=gain,
                         tube_fraction=tube_fraction, heading_bound=heading_bound,
@@ -98,6 +122,29 @@ def tracker_for_vehicle(vehicle: str | Vehicle = "unicycle", precision: float = 
 
 
 Tracker._factory = tracker_for_vehicle
+
+
+def _vehicle(vehicle, params: dict) -> Vehicle:
+    """The vehicle named (built with ``params``) or given; an option that is neither the
+    tracker's nor the vehicle's is refused by name, with both lists."""
+    if isinstance(vehicle, str):
+        from ..vehicles import VEHICLES
+
+        if vehicle in VEHICLES:
+            accepted = vehicle_parameters(vehicle)
+            unknown = sorted(set(params) - set(accepted))
+            if unknown:
+                raise ParameterError(
+                    f"unknown option {', '.join(unknown)}: the tracker's options are "
+                    f"{', '.join(_TRACKER_OPTIONS)}, a {vehicle}'s parameters "
+                    f"{', '.join(accepted)}")
+        return make_vehicle(vehicle, **params)
+    if params:
+        raise ParameterError(f"vehicle parameters {sorted(params)} given with a vehicle "
+                             f"object; set them on the object")
+    if not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle must be a name or a Vehicle, got {vehicle!r}")
+    return vehicle
 
 
 #: the tracker's own options (tracker_for_vehicle's keyword-only ones; the rest of the
@@ -133,24 +180,23 @@ def tracker_for_reference(vehicle: str | Vehicle, reference, precision: float | 
     -------
     (tracker, feasibility)
     """
-    tracker_options = {k: options.pop(k) for k in list(options) if k in _TRACKER_OPTIONS}
-    if isinstance(vehicle, str):
-        vehicle = make_vehicle(vehicle, **options)
-    elif options:
-        raise ParameterError(f"vehicle parameters {sorted(options)} given with a vehicle "
-                             f"object; set them on the object")
-    probe = tracker_for_vehicle(vehicle, FALLBACK_PRECISION, **tracker_options)
-    feas = probe.feasibility(reference, duration=duration, t0=t0)
-    what = f"this {probe.vehicle.kind}"
+    from .._validate import check_precision
+
     if isinstance(precision, str):
         if precision != "auto":
             raise ParameterError(f"precision must be a length in metres or 'auto', got "
                                  f"{precision!r}")
+    else:
+        precision = check_precision(precision)
+    tracker_options = {k: options.pop(k) for k in list(options) if k in _TRACKER_OPTIONS}
+    vehicle = _vehicle(vehicle, options)
+    probe = tracker_for_vehicle(vehicle, FALLBACK_PRECISION, **tracker_options)
+    feas = probe.feasibility(reference, duration=duration, t0=t0)
+    what = f"this {probe.vehicle.kind}"
+    if precision == "auto":
         chosen = feas.auto() if np.isfinite(feas.required) else FALLBACK_PRECISION
     else:
-        from .._validate import positive
-
-        chosen = positive(precision, "precision")
+        chosen = precision
         feas.check(chosen, what)
     tracker = tracker_for_vehicle(vehicle, chosen, **tracker_options)
     tracker.feasibility_result = feas
