@@ -26,6 +26,7 @@ from ._validate import (
 )
 from .errors import DomainError, NonFiniteError, ParameterError, TransverseError
 from .report import prepare_output_folder, remove_empty
+from .sweep import cli as sweep_cli
 
 #: the vehicle limits the commands take, as (flag, metavar, what it bounds), by the field of
 #: :class:`~transverse.vehicles.Limits` they set
@@ -259,6 +260,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_limits(comp, "every controller drives the same unicycle: the shipped MuJoCo "
                       "robot's, 1.95 m/s, 9.75 rad/s, wheels 4 m/s^2; the MPC takes them "
                       "as constraints, the classical laws are clipped to them")
+    sweep_cli.add_parser(sub)
     return parser
 
 
@@ -278,6 +280,8 @@ def main(argv: list[str] | None = None) -> int:
             return _compare(args)
         if args.command == "plan":
             return _plan(args)
+        if args.command == "sweep":
+            return sweep_cli.main(args)
     except TransverseError as err:
         # the --out folders this command made, proved writable, hold nothing: take them back
         remove_empty(getattr(args, "created_folders", []))
