@@ -409,7 +409,7 @@ BAD_TRACK = {
     "negative transient": ([*UNICYCLE, "--reference", "circle", "--transient", -1],
                            "--transient"),
     "transient past the end": ([*UNICYCLE, "--reference", "circle", "--transient", 5],
-                               "no shorter than the run"),
+                               "longer than the run"),
     "limit that does not apply": ([*UNICYCLE, "--reference", "circle", "--max-steer", 0.5],
                                   "--max-steer 0.5 does not apply"),
     "steer bound for a unicycle": ([*UNICYCLE, "--chart", "local", "--reference", "circle",

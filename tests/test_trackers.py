@@ -272,3 +272,13 @@ def test_the_initial_angles_are_as_good_as_a_fine_grids_best(kind, chart):
     k = tracker.n_angles
     assert np.all(found <= least({1: 720, 2: 32}[k]) * (1 + 1e-12))
     assert np.all(found <= least({1: 512, 2: 128}[k]) * (1 + 1e-3))
+
+
+def test_a_start_just_past_the_target_tube_needs_no_funnel():
+    # the first tube is sized at the error rounded to 3 digits: 0.18004 m is the target's
+    # 0.18 m, a funnel of zero spread (it raised a math domain error on log(0))
+    from transverse.functions.tube import Tube, TubeBounds
+
+    tube = Tube(lambda r: (np.log(r), 0.0), 0.18, TubeBounds(0.18, 0.5), funnel_rate=0.5)
+    tube.start(0.0, 0.18004)
+    assert tube.schedule is None and tube.size(1.0) == tube.size(0.0)

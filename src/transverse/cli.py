@@ -706,13 +706,20 @@ def _stored_chain_dimension() -> int:
     return max(stored_coefficients())
 
 
+#: the longest chain the command line builds a tracker for: n = 6 builds in ~9 s on a
+#: 2-core machine, n = 7 in 160-290 s (measured: 3 car trailers, 4 unicycle trailers), which
+#: a user cannot tell from a hang; the library takes up to the stored n = 8
+CLI_CHAIN_DIMENSION = 6
+
 #: the most trailers per train: its chain has n = N + 3 (unicycle) or N + 4 (car)
-#: dimensions, and transverse functions are stored up to n = 8
-MAX_TRAILERS = {"unicycle-trailers": _stored_chain_dimension() - 3,
-                "car-trailers": _stored_chain_dimension() - 4,
+#: dimensions
+MAX_TRAILERS = {"unicycle-trailers": min(_stored_chain_dimension(), CLI_CHAIN_DIMENSION) - 3,
+                "car-trailers": min(_stored_chain_dimension(), CLI_CHAIN_DIMENSION) - 4,
                 "unicycle": 0, "car": 0}
-_TRAILERS_WHY = (f"transverse functions are stored for chains up to n = "
-                 f"{_stored_chain_dimension()} (N + 3 for a unicycle, N + 4 for a car)")
+_TRAILERS_WHY = (f"the command line builds trackers for chains up to n = "
+                 f"{CLI_CHAIN_DIMENSION} (N + 3 for a unicycle, N + 4 for a car); longer "
+                 f"ones take minutes to build (the library takes up to n = "
+                 f"{_stored_chain_dimension()})")
 
 
 def _number(text: str) -> float:

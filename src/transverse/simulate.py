@@ -31,7 +31,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from tqdm import tqdm
 
-from ._validate import as_batch, positive
+from ._validate import as_batch, check_steps, positive
 from ._validate import finite as finite_number
 from .errors import NonFiniteError, ParameterError, ShapeError
 from .judge import (
@@ -374,10 +374,7 @@ def simulate(tracker: Tracker, reference, q0, duration: float | None = None,
                                  f"{transient!r}")
     if rate is not None:
         rate = positive(rate, "rate")
-        if duration * rate < 1:
-            raise ParameterError(f"rate {rate:g} Hz for {duration:g} s gives "
-                                 f"{duration * rate:.3g} control steps: a run needs at least "
-                                 f"one (duration * rate >= 1)")
+        check_steps(duration, rate, f"rate {rate:g} Hz for {duration:g} s")
         kept = duration * rate / every * robots
         if stream is None and kept > MAX_SAMPLES:
             raise ParameterError(f"rate {rate:g} Hz for {duration:g} s keeps "

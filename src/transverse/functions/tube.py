@@ -183,6 +183,9 @@ class Tube:
             dB = np.interp(log_e, log_r, table[:, 1]) - B
         self.schedule = (float(t0), dA, dB)
         spread = max(float(np.max(np.abs(dA))), float(np.max(np.abs(dB))))
+        if spread == 0.0:  # an error just past the target rounds to its size: no funnel
+            self.schedule = None
+            return
         # after this time the remaining shrink is rounding: the tube is the target one
         self._closes_at = float(t0) + max(0.0, math.log(spread / CLOSED)) / self.funnel_rate
 
