@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .._validate import positive
+from .._validate import finite, positive
 from ..errors import ParameterError
 from .profiles import TwistProfile, smoothstep, smoothstep_rate
 from .state import Evaluator
@@ -24,23 +24,13 @@ Motion = tuple[Evaluator, float | None]
 """A built-in's evaluator and its end time (None: unending); every built-in starts at 0."""
 
 
-def _finite(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be a finite number, got {value!r}")
-    return v
-
-
 def _stack(t: np.ndarray, *components) -> np.ndarray:
     """Stack scalar or array components into (..., k), broadcast to t's shape."""
     return np.stack(np.broadcast_arrays(t, *components)[1:], axis=-1)
 
 
 def _still(x: float = 0.0, y: float = 0.0, theta: float = 0.0) -> Motion:
-    x, y, theta = _finite(x, "x"), _finite(y, "y"), _finite(theta, "theta")
+    x, y, theta = finite(x, "x"), finite(y, "y"), finite(theta, "theta")
     return (lambda t: (_stack(t, x, y, theta), _stack(t, 0.0, 0.0, 0.0))), None
 
 
@@ -50,7 +40,7 @@ def _uniform(vx: float, vy: float, heading: float) -> Motion:
 
 
 def _line(speed: float = 0.5, heading: float = 0.0) -> Motion:
-    speed, heading = positive(speed, "speed"), _finite(heading, "heading")
+    speed, heading = positive(speed, "speed"), finite(heading, "heading")
     return _uniform(speed * math.cos(heading), speed * math.sin(heading), heading)
 
 
@@ -95,7 +85,7 @@ def _figure8(a: float = 2.0, b: float = 2.0, period: float = 40.0) -> Motion:
 
 
 def _spin(omega: float = 0.5, x: float = 0.0, y: float = 0.0) -> Motion:
-    omega, x, y = _finite(omega, "omega"), _finite(x, "x"), _finite(y, "y")
+    omega, x, y = finite(omega, "omega"), finite(x, "x"), finite(y, "y")
     if omega == 0.0:
         raise ParameterError("spin needs a non-zero omega; use 'still' for a fixed pose")
     return (lambda t: (_stack(t, x, y, omega * t), _stack(t, 0.0, 0.0, omega))), None
