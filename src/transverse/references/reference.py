@@ -351,9 +351,9 @@ class Reference:
         Reference
             Defined on the same time range, named ``"NAME offset (dx, dy)"``.
         """
-        from .builtin import _finite
+        from .._validate import finite
 
-        dx, dy = _finite(dx, "dx"), _finite(dy, "dy")
+        dx, dy = finite(dx, "dx"), finite(dy, "dy")
         inner = self._evaluate
 
         def evaluate(t):
