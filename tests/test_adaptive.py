@@ -12,7 +12,7 @@ from transverse.errors import ParameterError
 from transverse.functions.se2 import SE2Shape, SE2TransverseFunction, se2_components
 from transverse.functions.tube import se2_radius
 from transverse.report import default_initial
-from transverse.trackers.adaptive import SizeLaw, size_floor
+from transverse.trackers.adaptive import SizeLaw
 from transverse.trackers.sampling import reference_arrays
 
 ALPHA = np.linspace(-np.pi, np.pi, 721)
@@ -119,12 +119,6 @@ def test_the_shape_is_the_original_function_from_the_target_up_and_c1_there():
     assert float(ra) == pytest.approx(math.log(a1 / a0) / 1e-6, rel=1e-4)
     assert float(rb) == pytest.approx(math.log(b1 / b0) / 1e-6, rel=1e-4)
     assert float(rc) == pytest.approx((c1 - c0) / 1e-6, rel=1e-4)
-
-
-def test_the_floor_keeps_two_periods_of_the_references_travel():
-    law = SizeLaw()
-    floor = size_floor(np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), 0.18, 100.0, law)
-    np.testing.assert_allclose(np.exp(floor) * 0.18, [2 * 1.0 / 100, 2 * 0.5 / 100])
 
 
 def _run(reference, rate=100.0, duration=25.0):

@@ -288,3 +288,17 @@ def test_one_robot_on_floats_moves_as_a_batch_on_arrays(kind):
         np.testing.assert_allclose(batch.q[:, robot], one.q, rtol=0, atol=1e-9)
         np.testing.assert_allclose(batch.commanded[:, robot], one.commanded, rtol=0,
                                    atol=1e-9)
+
+
+def test_feasibility_counts_a_tube_that_leaves_the_chart_as_carrying_nothing():
+    # a heading bound of 1.2 rad makes the car's large tubes reach chain states no
+    # configuration of its chart has: those tubes carry nothing, and the statement is
+    # still made (it raised a DomainError from the chart's inverse)
+    tracker = Tracker.for_vehicle("car", 1.0, rate=50, heading_bound=1.2)
+    grid = np.stack(np.meshgrid(*[np.linspace(0, 2 * np.pi, 9)] * 2), -1).reshape(-1, 2)
+    with pytest.raises(DomainError):
+        tracker.on_tube(grid, tracker.sizing(20.0))  # such a tube exists
+    assert np.isnan(tracker.on_tube(grid, tracker.sizing(20.0), strict=False)).any()
+    feas = tracker.feasibility(Reference.builtin("sideways"), duration=4.0)
+    assert feas.precision.shape == feas.t.shape
+    assert not np.isfinite(feas.required)  # a car cannot slide sideways: no tube carries it

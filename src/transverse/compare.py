@@ -249,7 +249,7 @@ class Comparison:
 
     def plot(self, path=None, **kwargs):
         """Per scenario: the paths, and the position error against time (see plotting)."""
-        from .plotting import plot_comparison
+        from .compare_plot import plot_comparison
 
         return plot_comparison(self, path, **kwargs)
 

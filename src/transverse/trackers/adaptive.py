@@ -30,7 +30,7 @@ import numpy as np
 from .._validate import positive
 from ..errors import ParameterError
 
-__all__ = ["SizeLaw", "admissibility", "authority", "on_tube", "size_floor", "size_rate"]
+__all__ = ["SizeLaw", "admissibility", "authority", "on_tube_share", "size_floor", "size_rate"]
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,7 @@ def authority(scale_high: np.ndarray, law: SizeLaw) -> np.ndarray:
     return np.clip((np.asarray(scale_high, dtype=float) - lo) / (hi - lo), 0.0, 1.0)
 
 
-def on_tube(error: np.ndarray, radius: np.ndarray) -> np.ndarray:
+def on_tube_share(error: np.ndarray, radius: np.ndarray) -> np.ndarray:
     """m_on = 1 / (1 + (|z_p| / r)^2): the tube shrinks only under a vehicle that is on it
     (the position part of z small against the tube's radius r)."""
     ratio = np.asarray(error, dtype=float) / np.asarray(radius, dtype=float)

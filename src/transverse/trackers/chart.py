@@ -209,13 +209,13 @@ class ChartTracker(TransverseTracker):
         ff, fb = chart_controls(self.law, x, N, g0, value, jac, size, self._exponents)
         return comp.join(ff), comp.join(fb)
 
-    def on_tube(self, alpha, size, guess=None) -> np.ndarray:
+    def on_tube(self, alpha, size, guess=None, strict: bool = True) -> np.ndarray:
         """The configuration relative to the reference where z = 0: Phi(q_rel) = f(alpha)
         (:meth:`Chart.inverse`, from ``guess`` if given)."""
         a, b = size[0], size[1]
         x = self._unit.value(np.asarray(alpha, dtype=float)) * comp.join(
             dilation_scale(a, b, self._exponents))
-        return self.chart.inverse(x, guess)
+        return self.chart.inverse(x, guess, strict=strict)
 
     def split_one(self, size, q, alpha, pose, twist):
         """The compiled law for one robot on Python floats ([*ff, *fb]), or None where

@@ -205,7 +205,9 @@ def _peaks(tracker, radii, xi, h, margin, limits) -> np.ndarray:
     starts = STARTS.get(k, 2)
     alpha = np.broadcast_to(torus_grid(k, starts), (len(radii), starts ** k, k)).copy()
     pose = np.zeros(3)
-    q_rel = tracker.on_tube(alpha, size)
+    # a tube that leaves the chart's domain somewhere carries nothing there: NaN loads
+    q_rel = tracker.on_tube(alpha, size, strict=False)
+    lost = ~np.all(np.isfinite(q_rel), axis=-1)  # (R, starts): left the chart, for good
     steps = len(xi) - 1
     peak = np.zeros((steps + 1, len(radii), len(b) + k + len(ba)))
     w_prev = None
@@ -216,17 +218,24 @@ def _peaks(tracker, radii, xi, h, margin, limits) -> np.ndarray:
             rate = np.zeros_like(w) if w_prev is None else (w - w_prev) / h
             load = np.concatenate([np.abs(w @ C.T) / b, np.abs(alpha_dot) / top,
                                    np.abs(rate @ Ca.T) / ba], axis=-1) / margin
-            peak[i] = np.max(np.where(np.isfinite(load), load, np.inf), axis=1)
+            load = np.where(np.isfinite(load) & ~lost[..., None], load, np.inf)
+            peak[i] = np.max(load, axis=1)
             w_prev = w
             if i == steps:
                 break
             # the angles' motion on the tube: the explicit midpoint rule, as the tracker's
             # sampled loop holds it
-            mid = alpha + 0.5 * h * alpha_dot
-            q_mid = tracker.on_tube(mid, size, q_rel)
+            lost |= ~np.all(np.isfinite(alpha_dot), axis=-1)
+            mid = np.where(lost[..., None], 0.0, alpha + 0.5 * h * alpha_dot)
+            q_mid = tracker.on_tube(mid, size, q_rel, strict=False)
             u_mid, _ = tracker.split_sized(size, q_mid, mid, pose, 0.5 * (xi[i] + xi[i + 1]))
-            alpha = alpha + h * u_mid[..., m:]
-            q_rel = tracker.on_tube(alpha, size, q_mid)
+            lost |= ~np.all(np.isfinite(u_mid[..., m:]), axis=-1)
+            alpha = np.where(lost[..., None], 0.0, alpha + h * u_mid[..., m:])
+            q_rel = tracker.on_tube(alpha, size, q_mid, strict=False)
+            lost |= ~(np.all(np.isfinite(alpha), axis=-1) & np.all(np.isfinite(q_rel), axis=-1))
+            # a lost start's angles are parked at 0 so the batch evaluates; its loads stay inf
+            alpha = np.where(lost[..., None], 0.0, alpha)
+            q_rel = np.where(lost[..., None], np.nan_to_num(q_rel), q_rel)
     return peak
 
 

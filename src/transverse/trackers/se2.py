@@ -242,8 +242,9 @@ class SE2Tracker(TransverseTracker):
         except (ArithmeticError, ValueError):
             return None
 
-    def on_tube(self, alpha, size, guess=None) -> np.ndarray:
-        """The configuration relative to the reference where z = 0: g~ = f(alpha)."""
+    def on_tube(self, alpha, size, guess=None, strict: bool = True) -> np.ndarray:
+        """The configuration relative to the reference where z = 0: g~ = f(alpha) (on the
+        group: every tube has one)."""
         a, b = size[0], size[1]
         fx, fy, fth, _, _, _ = se2_components(np.asarray(alpha, dtype=float)[..., 0], a, b,
                                               centre=self.centre)

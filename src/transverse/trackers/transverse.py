@@ -19,7 +19,7 @@ from ..functions.base import TransverseFunction
 from ..functions.torus import batched_argmin
 from ..functions.tube import Tube
 from . import lookahead
-from .adaptive import SizeLaw, admissibility, authority, on_tube, size_floor, size_rate
+from .adaptive import SizeLaw, admissibility, authority, on_tube_share, size_floor, size_rate
 from .base import Tracker
 from .bounded import (
     ANGLE_ROW,
@@ -132,10 +132,11 @@ class TransverseTracker(Tracker):
         """:meth:`split` for a tube of the given size (a, b, a'/a, b'/b)."""
 
     @abstractmethod
-    def on_tube(self, alpha, size, guess=None) -> np.ndarray:
+    def on_tube(self, alpha, size, guess=None, strict: bool = True) -> np.ndarray:
         """The configuration relative to the reference (..., dim) at which z = 0 for the
         angles alpha (..., n_angles) and a fixed tube of dilations ``size[:2]`` (``guess``:
-        a nearby one, for a solver that needs a start)."""
+        a nearby one, for a solver that needs a start); with ``strict=False``, NaN where
+        no configuration of the tracker's domain has it, rather than DomainError."""
 
     def sizing(self, radius: float) -> tuple[float, float]:
         """The dilations (a, b) of this tracker's tube of position radius ``radius``."""
@@ -201,14 +202,12 @@ class TransverseTracker(Tracker):
         room = np.where((lo <= hi) & (hi >= 0.0), np.minimum(hi, 1.0), -1.0)
         law = self.size_law
         share = (admissibility(twist, law.lateral_tolerance) * authority(room, law)
-                 * on_tube(self.position_error_of_z(t, q, state, pose),
+                 * on_tube_share(self.position_error_of_z(t, q, state, pose),
                            self.tube.radius * np.exp(rho)))
         cap, cap_rate = self.size_cap(t)
         wanted = size_rate(rho, size_floor(twist, self.tube.radius, self.rate, law), cap,
                            cap_rate, share, law, self.tube.funnel_rate or law.shrink_rate)
-        u, s = sample_controls(ff, fb, rows, accel, start)
-        if previous is None or self._alpha_dot is None:
-            held = np.where(s < 0, -s * held, held)  # a shrunk law slows the tube with it
+        u, _ = sample_controls(ff, fb, rows, accel, start)
         t_lo, t_hi = scale_interval(u, g, both)
         change = np.clip(wanted - held, np.minimum(t_lo, 0.0), np.maximum(t_hi, 0.0))
         u = u + change[..., None] * g

@@ -146,24 +146,29 @@ class Chart:
         q_rel = as_batch(q_rel, self.vehicle.dim, "relative configuration")
         return self._jac(*np.moveaxis(q_rel, -1, 0))
 
-    def inverse(self, x, guess=None, iterations: int = 40) -> np.ndarray:
+    def inverse(self, x, guess=None, iterations: int = 40, strict: bool = True
+                ) -> np.ndarray:
         """q_rel with Phi(q_rel) = x, shape (..., dim): Newton's method from ``guess``
         (default q_rel = 0, the reference's own configuration), for chain states near the
         origin such as a tube's.
 
-        Raises DomainError where it does not converge to 1e-10 (x outside the chart's
-        image, or too far from the origin for Newton's method).
+        Where it does not converge to 1e-10 (x outside the chart's image, or too far from
+        the origin for Newton's method) it raises DomainError, or with ``strict=False``
+        gives NaN there (a batch of tubes of which some leave the chart).
         """
         x = np.asarray(x, dtype=float)
         q = (np.zeros((*x.shape[:-1], self.vehicle.dim)) if guess is None
              else np.array(np.broadcast_to(guess, (*x.shape[:-1], self.vehicle.dim))))
         for _ in range(iterations):
             r = self._phi(*np.moveaxis(q, -1, 0)) - x
-            if np.max(np.abs(r), initial=0.0) < 1e-12:
+            # entries already lost (NaN) do not hold the others' iterations up
+            if np.max(np.abs(np.nan_to_num(r, nan=0.0)), initial=0.0) < 1e-12:
                 break
             J = self._jac(*np.moveaxis(q, -1, 0))
             q = q - np.linalg.solve(J, r[..., None])[..., 0]
         r = self._phi(*np.moveaxis(q, -1, 0)) - x
+        if not strict:
+            return np.where(np.all(np.abs(r) < 1e-10, axis=-1)[..., None], q, np.nan)
         if not np.max(np.abs(r), initial=0.0) < 1e-10:
             raise DomainError(f"no configuration of the {self.name} chart found for chain "
                               f"states up to |x| = {np.max(np.abs(x)):.3g} (residual "
